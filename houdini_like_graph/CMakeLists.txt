@@ -1,0 +1,25 @@
+# The graph engine: parsing, variables and expressions, planning, hashing, caching.
+add_library(scatree_graph STATIC
+  catalogue.cpp
+  cook_context.cpp
+  data.cpp
+  disk_cache.cpp
+  evaluator.cpp
+  graph.cpp
+  registry.cpp
+  resolve.cpp
+  suggest.cpp
+)
+target_include_directories(scatree_graph PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io nlohmann_json::nlohmann_json PRIVATE PkgConfig::MUPARSER)
+
+# One file per node type. An object library, so every registration line is linked in.
+add_library(scatree_nodes OBJECT
+  nodes/file_mesh.cpp
+  nodes/merge.cpp
+  nodes/null.cpp
+  nodes/rop_geometry.cpp
+  nodes/switch.cpp
+  nodes/transform.cpp
+)
+target_link_libraries(scatree_nodes PUBLIC scatree_graph)

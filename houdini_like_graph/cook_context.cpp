@@ -1,0 +1,53 @@
+#include "houdini_like_graph/cook_context.h"
+
+#include <stdexcept>
+
+#include "houdini_like_graph/registry.h"
+
+namespace scatree::graph {
+
+CookContext::CookContext(const NodeSpec& spec, std::string node, int frame, const nlohmann::json& params,
+                         std::vector<DataPtr> inputs, Where where)
+    : spec_(spec), node_(std::move(node)), frame_(frame), params_(params), inputs_(std::move(inputs)),
+      where_(std::move(where)) {}
+
+const nlohmann::json& CookContext::get(const std::string& name) const {
+  if (!spec_.find_param(name)) {
+    throw std::logic_error("node type " + spec_.type + " reads undeclared parameter " + name);
+  }
+  return params_.at(name);
+}
+
+double CookContext::number(const std::string& name) const { return get(name).get<double>(); }
+long long CookContext::integer(const std::string& name) const { return get(name).get<long long>(); }
+bool CookContext::flag(const std::string& name) const { return get(name).get<bool>(); }
+std::string CookContext::text(const std::string& name) const { return get(name).get<std::string>(); }
+std::filesystem::path CookContext::path(const std::string& name) const { return get(name).get<std::string>(); }
+
+Vec3d CookContext::vec3(const std::string& name) const {
+  const auto& v = get(name);
+  return Vec3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+}
+
+std::array<double, 2> CookContext::vec2(const std::string& name) const {
+  const auto& v = get(name);
+  return {v[0].get<double>(), v[1].get<double>()};
+}
+
+const DataPtr& CookContext::input(std::size_t index) const {
+  if (index >= inputs_.size()) throw std::logic_error("node type " + spec_.type + " reads a missing input");
+  return inputs_[index];
+}
+
+RandomStream CookContext::random(const std::string& purpose) const {
+  const auto seed = static_cast<std::uint64_t>(spec_.find_param("seed") ? integer("seed") : 0);
+  return RandomStream(seed, node_ + "/" + purpose);
+}
+
+void CookContext::fail(const std::string& message, const std::string& param) const {
+  Where where = where_;
+  where.param = param;
+  throw NodeError(where.prefix() + message);
+}
+
+}  // namespace scatree::graph

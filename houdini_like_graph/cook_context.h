@@ -1,0 +1,72 @@
+// What a node's cook function sees: its resolved parameters, its cooked inputs, and a way to
+// report files and fail with context. Nodes read parameters by name at the point of use.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/math.h"
+#include "core/random.h"
+#include "houdini_like_graph/data.h"
+
+namespace scatree::graph {
+
+struct NodeSpec;
+
+class CookContext {
+ public:
+  CookContext(const NodeSpec& spec, std::string node, int frame, const nlohmann::json& params,
+              std::vector<DataPtr> inputs, Where where);
+
+  const std::string& node() const { return node_; }
+  int frame() const { return frame_; }
+
+  double number(const std::string& name) const;
+  long long integer(const std::string& name) const;
+  bool flag(const std::string& name) const;
+  std::string text(const std::string& name) const;
+  Vec3d vec3(const std::string& name) const;
+  std::array<double, 2> vec2(const std::string& name) const;
+  std::filesystem::path path(const std::string& name) const;
+
+  // Cooked inputs, in port order (only those the node selected, for `switch`).
+  std::size_t input_count() const { return inputs_.size(); }
+  const DataPtr& input(std::size_t index) const;
+  template <class T>
+  const T& input_as(std::size_t index) const {
+    return dynamic_cast<const T&>(*input(index));
+  }
+
+  // A random stream keyed by the node's `seed` parameter, its name and a purpose.
+  RandomStream random(const std::string& purpose) const;
+
+  // Output nodes list what they wrote, for the report.
+  void wrote(const std::filesystem::path& file) { files_.push_back(file); }
+  const std::vector<std::filesystem::path>& files() const { return files_; }
+
+  // Throws RuntimeError with file, line, node, type and (optionally) parameter.
+  [[noreturn]] void fail(const std::string& message, const std::string& param = {}) const;
+
+ private:
+  const nlohmann::json& get(const std::string& name) const;
+
+  const NodeSpec& spec_;
+  std::string node_;
+  int frame_;
+  const nlohmann::json& params_;
+  std::vector<DataPtr> inputs_;
+  Where where_;
+  std::vector<std::filesystem::path> files_;
+};
+
+// An error raised through CookContext::fail: its message is already complete.
+class NodeError : public RuntimeError {
+ public:
+  using RuntimeError::RuntimeError;
+};
+
+}  // namespace scatree::graph

@@ -1,0 +1,61 @@
+// What flows along a graph's wires: a mesh, points, a level set or a skeleton, behind one
+// interface that can summarise itself for reports and save itself for the on-disk cache.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "io/mesh.h"
+
+namespace scatree::graph {
+
+enum class DataKind { kNone, kMesh, kPoints, kLevelSet, kSkeleton };
+
+const char* data_kind_name(DataKind kind);     // "mesh", "points", ...
+const char* data_kind_article(DataKind kind);  // "a mesh", "points", ...
+
+class Data {
+ public:
+  virtual ~Data() = default;
+  virtual DataKind kind() const = 0;
+  // The `output` object of a report entry.
+  virtual nlohmann::json summary() const = 0;
+  virtual void save(std::ostream& out) const = 0;
+};
+
+using DataPtr = std::shared_ptr<const Data>;
+
+// Reads what Data::save wrote for `kind`; throws RuntimeError on damaged data.
+DataPtr load_data(DataKind kind, std::istream& in);
+
+class MeshData : public Data {
+ public:
+  explicit MeshData(io::Mesh mesh) : mesh_(std::move(mesh)) {}
+  const io::Mesh& mesh() const { return mesh_; }
+  DataKind kind() const override { return DataKind::kMesh; }
+  nlohmann::json summary() const override;
+  void save(std::ostream& out) const override;
+
+ private:
+  io::Mesh mesh_;
+};
+
+// The result of an output node: the files it wrote.
+class FilesData : public Data {
+ public:
+  explicit FilesData(std::vector<std::filesystem::path> files) : files_(std::move(files)) {}
+  const std::vector<std::filesystem::path>& files() const { return files_; }
+  DataKind kind() const override { return DataKind::kNone; }
+  nlohmann::json summary() const override;
+  void save(std::ostream& out) const override;
+
+ private:
+  std::vector<std::filesystem::path> files_;
+};
+
+}  // namespace scatree::graph

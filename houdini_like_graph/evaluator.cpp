@@ -1,0 +1,239 @@
+#include "houdini_like_graph/evaluator.h"
+
+#include <chrono>
+#include <cstdio>
+#include <set>
+#include <stdexcept>
+
+#include "core/interrupt.h"
+#include "core/log.h"
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/disk_cache.h"
+#include "houdini_like_graph/resolve.h"
+#include "houdini_like_graph/suggest.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace scatree::graph {
+
+struct Evaluator::Instance {
+  const GraphNode* node = nullptr;
+  int frame = 0;
+  json params;
+  std::vector<Instance*> inputs;  // the selected connections, in port order
+  Hash128 hash;
+  bool hashed = false;
+};
+
+Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), options_(std::move(options)) {}
+Evaluator::~Evaluator() = default;
+
+void Evaluator::plan() {
+  frames_ = options_.frames;
+  if (frames_.empty()) {
+    for (int f = graph_.frame_start; f <= graph_.frame_end; ++f) frames_.push_back(f);
+  }
+  if (options_.outputs.empty()) {
+    for (const GraphNode& node : graph_.nodes) {
+      if (node.spec->is_output()) outputs_.push_back(&node);
+    }
+    if (outputs_.empty()) {
+      throw GraphError(graph_.display_path +
+                       ": the graph has no output (rop_*) nodes; name the nodes to cook with --node");
+    }
+  } else {
+    for (const std::string& name : options_.outputs) {
+      const GraphNode* node = graph_.find(name);
+      if (!node) {
+        throw GraphError("command line (--node " + name + "): no node named '" + name + "'" +
+                         did_you_mean(name, graph_.node_names()));
+      }
+      outputs_.push_back(node);
+    }
+  }
+
+  for (int frame : frames_) {
+    for (const GraphNode* node : outputs_) instantiate(*node, frame);
+  }
+
+  // Output files: never onto an input, and never two nodes onto one file.
+  std::set<std::string> inputs;
+  std::map<std::pair<std::string, int>, std::string> writers;
+  for (const auto& [key, instance] : instances_) {
+    for (const ParamSpec& spec : instance->node->spec->params) {
+      if (spec.type == ParamType::kInputFile) inputs.insert(instance->params[spec.name].get<std::string>());
+    }
+  }
+  for (const auto& [key, instance] : instances_) {
+    for (const ParamSpec& spec : instance->node->spec->params) {
+      if (spec.type != ParamType::kOutputFile) continue;
+      const std::string path = instance->params[spec.name].get<std::string>();
+      const Where where = graph_.where(*instance->node, spec.name);
+      if (inputs.count(path)) {
+        throw GraphError(where.prefix() + "would overwrite the input file " + path + "; inputs are never touched");
+      }
+      auto [it, added] = writers.emplace(std::make_pair(path, instance->frame), instance->node->name);
+      if (!added && it->second != instance->node->name) {
+        throw GraphError(where.prefix() + "node '" + it->second + "' writes " + path + " too");
+      }
+    }
+  }
+
+  // Content hashes (this reads the input files), and the last frame that needs each result, so
+  // memory is released as frames finish.
+  for (std::size_t f = 0; f < frames_.size(); ++f) {
+    for (const GraphNode* node : outputs_) {
+      std::vector<Instance*> stack = {instances_.at({node->name, frames_[f]}).get()};
+      while (!stack.empty()) {
+        Instance* instance = stack.back();
+        stack.pop_back();
+        last_use_[hash(*instance)] = f;
+        stack.insert(stack.end(), instance->inputs.begin(), instance->inputs.end());
+      }
+    }
+  }
+  if (options_.cache_folder) cache_ = std::make_unique<DiskCache>(*options_.cache_folder);
+  planned_ = true;
+}
+
+Evaluator::Instance& Evaluator::instantiate(const GraphNode& node, int frame) {
+  auto& slot = instances_[{node.name, frame}];
+  if (slot) return *slot;
+  slot = std::make_unique<Instance>();
+  Instance& instance = *slot;
+  instance.node = &node;
+  instance.frame = frame;
+  const int frame_start = graph_.has_frames ? graph_.frame_start : frames_.front();
+  const int frame_end = graph_.has_frames ? graph_.frame_end : frames_.back();
+  ParamResolver resolver(graph_, frame_start, frame_end);
+  instance.params = resolver.resolve_node(node, frame);
+
+  std::vector<std::size_t> selected;
+  if (node.spec->select_inputs) {
+    try {
+      selected = node.spec->select_inputs(instance.params, node.inputs.size());
+    } catch (const std::invalid_argument& e) {
+      throw GraphError(graph_.where(node).prefix() + e.what());
+    }
+  } else {
+    for (std::size_t i = 0; i < node.inputs.size(); ++i) selected.push_back(i);
+  }
+  for (std::size_t i : selected) {
+    instance.inputs.push_back(&instantiate(*graph_.find(node.inputs[i].upstream), frame));
+  }
+  return instance;
+}
+
+const Hash128& Evaluator::hash(Instance& instance) {
+  if (instance.hashed) return instance.hash;
+  const NodeSpec& spec = *instance.node->spec;
+  Hasher hasher;
+  hasher.add(std::string_view("scatree-node/1")).add(spec.type).add(static_cast<std::uint64_t>(spec.version));
+  hasher.add(instance.params.dump());
+  for (const ParamSpec& param : spec.params) {
+    if (param.type != ParamType::kInputFile) continue;
+    const std::string path = instance.params[param.name].get<std::string>();
+    try {
+      hasher.add(hash_file(path));
+    } catch (const Error& e) {
+      throw RuntimeError(graph_.where(*instance.node, param.name).prefix() + e.what());
+    }
+  }
+  for (Instance* input : instance.inputs) hasher.add(hash(*input));
+  instance.hash = hasher.digest();
+  instance.hashed = true;
+  return instance.hash;
+}
+
+Hash128 Evaluator::hash_of(const std::string& node, int frame) {
+  return hash(*instances_.at({node, frame}));
+}
+
+DataPtr Evaluator::result_of(const std::string& node, int frame) const {
+  auto instance = instances_.find({node, frame});
+  if (instance == instances_.end()) return nullptr;
+  auto result = results_.find(instance->second->hash);
+  return result == results_.end() ? nullptr : result->second;
+}
+
+DataPtr Evaluator::cook(Instance& instance) {
+  const Hash128& key = hash(instance);
+  if (auto found = results_.find(key); found != results_.end()) return found->second;
+
+  const GraphNode& node = *instance.node;
+  const NodeSpec& spec = *node.spec;
+  const bool cacheable = cache_ && spec.disk_cache && !spec.is_output();
+  auto record = [&](double seconds, const char* cache, const DataPtr& data) {
+    entries_.push_back({{"name", node.name},
+                        {"type", node.type},
+                        {"frame", instance.frame},
+                        {"seconds", seconds},
+                        {"cache", cache},
+                        {"output", data->summary()}});
+  };
+
+  if (cacheable) {
+    if (DataPtr data = cache_->load(key, node.output)) {
+      record(0.0, "hit", data);
+      log_info("cache hit " + node.name + " (" + node.type + ") frame " + std::to_string(instance.frame));
+      results_[key] = data;
+      return data;
+    }
+  }
+
+  std::vector<DataPtr> inputs;
+  for (Instance* input : instance.inputs) inputs.push_back(cook(*input));
+  throw_if_interrupted();
+
+  const Where where = graph_.where(node);
+  CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where);
+  const auto start = std::chrono::steady_clock::now();
+  DataPtr data;
+  try {
+    data = spec.cook(context);
+    if (!data && spec.is_output()) data = std::make_shared<FilesData>(context.files());
+    if (!data) throw std::logic_error("node type " + spec.type + " returned nothing");
+  } catch (const NodeError&) {
+    throw;
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const Error& e) {
+    throw RuntimeError(where.prefix() + e.what());
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(where.prefix() + "out of memory");
+  } catch (const std::exception& e) {
+    throw RuntimeError(where.prefix() + e.what());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  record(seconds, cacheable ? "miss" : "off", data);
+  char line[64];
+  std::snprintf(line, sizeof(line), " in %.3f s", seconds);
+  log_info("cooked " + node.name + " (" + node.type + ") frame " + std::to_string(instance.frame) + line);
+
+  if (cacheable) cache_->store(key, *data);
+  results_[key] = data;
+  return data;
+}
+
+json Evaluator::run() {
+  if (!planned_) plan();
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < frames_.size(); ++f) {
+    for (const GraphNode* node : outputs_) cook(*instances_.at({node->name, frames_[f]}));
+    // Results no later frame needs are released; outputs named with --node stay for result_of().
+    for (auto it = results_.begin(); it != results_.end();) {
+      const bool kept = last_use_.at(it->first) > f || (!options_.outputs.empty() && f + 1 == frames_.size());
+      it = kept ? std::next(it) : results_.erase(it);
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::error_code ec;
+  return {{"graph", fs::absolute(graph_.display_path, ec).lexically_normal().string()},
+          {"frames", {frames_.front(), frames_.back()}},
+          {"seconds", seconds},
+          {"status", "ok"},
+          {"nodes", entries_}};
+}
+
+}  // namespace scatree::graph

@@ -1,0 +1,68 @@
+// Cooks a checked graph: plans every node instance the requested outputs need for every frame
+// (resolving all parameters first, so graph errors come before any work), keys each instance by
+// a content hash of its type, resolved parameters, input files and input hashes, and cooks each
+// distinct hash once per run, reusing the on-disk cache when one is given.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/hash.h"
+#include "houdini_like_graph/data.h"
+#include "houdini_like_graph/graph.h"
+
+namespace scatree::graph {
+
+class DiskCache;
+
+struct RunOptions {
+  std::vector<int> frames;            // empty: the graph's frame range
+  std::vector<std::string> outputs;   // --node; empty: every rop_* node
+  std::optional<std::filesystem::path> cache_folder;
+};
+
+class Evaluator {
+ public:
+  Evaluator(const Graph& graph, RunOptions options);
+  ~Evaluator();
+
+  // Resolves and checks everything; throws GraphError (exit 2) before anything cooks, and
+  // RuntimeError for a missing input file.
+  void plan();
+
+  // Cooks the planned outputs frame by frame. Returns the report (see README, --report).
+  nlohmann::json run();
+
+  const std::vector<int>& frames() const { return frames_; }
+  // The report entries of what has cooked so far (also after a failure).
+  const nlohmann::json& entries() const { return entries_; }
+  // The content hash of a node at a frame (after plan()); for tests and `scatree check`.
+  Hash128 hash_of(const std::string& node, int frame);
+  // The cooked result of a node at a frame (after run()), if it was kept.
+  DataPtr result_of(const std::string& node, int frame) const;
+
+ private:
+  struct Instance;
+  Instance& instantiate(const GraphNode& node, int frame);
+  const Hash128& hash(Instance& instance);
+  DataPtr cook(Instance& instance);
+
+  const Graph& graph_;
+  RunOptions options_;
+  std::vector<int> frames_;
+  std::vector<const GraphNode*> outputs_;
+  std::map<std::pair<std::string, int>, std::unique_ptr<Instance>> instances_;
+  std::map<Hash128, DataPtr> results_;
+  std::map<Hash128, std::size_t> last_use_;  // index into frames_ of the last frame needing it
+  std::unique_ptr<DiskCache> cache_;
+  nlohmann::json entries_ = nlohmann::json::array();
+  bool planned_ = false;
+};
+
+}  // namespace scatree::graph

@@ -1,0 +1,22 @@
+// merge: the union of several inputs of one kind.
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/registry.h"
+
+namespace scatree::graph {
+namespace {
+
+NodeSpec declare_merge() {
+  return NodeSpec("merge", "Combines its inputs, in order, into one result of the same kind.")
+      .variadic_input("inputs", {DataKind::kMesh}, "geometry to combine, all of one kind")
+      .outputs_like_input(0)
+      .cooks([](CookContext& c) -> DataPtr {
+        std::vector<const io::Mesh*> meshes;
+        for (std::size_t i = 0; i < c.input_count(); ++i) meshes.push_back(&c.input_as<MeshData>(i).mesh());
+        return std::make_shared<MeshData>(io::merge_meshes(meshes));
+      });
+}
+
+}  // namespace
+}  // namespace scatree::graph
+
+SCATREE_REGISTER_NODE(scatree::graph::declare_merge)

@@ -1,0 +1,380 @@
+#include "houdini_like_graph/resolve.h"
+
+#include <muParser.h>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <regex>
+
+#include "core/hash.h"
+#include "houdini_like_graph/suggest.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace scatree::graph {
+namespace {
+
+const std::regex kFramePadding("F([0-9]+)");
+
+bool is_name_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+bool is_name_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+std::string number_text(double value) {
+  if (std::nearbyint(value) == value && std::fabs(value) < 1e15) {
+    return std::to_string(static_cast<long long>(value));
+  }
+  return json(value).dump();
+}
+
+// A variable reference at text[i] == '$': sets `name` and returns the index after it, or
+// returns i + 1 with an empty name for a lone '$'.
+std::size_t read_reference(const std::string& text, std::size_t i, std::string& name) {
+  name.clear();
+  std::size_t j = i + 1;
+  if (j < text.size() && text[j] == '{') {
+    const std::size_t close = text.find('}', j);
+    if (close == std::string::npos) return i + 1;
+    name = text.substr(j + 1, close - j - 1);
+    return close + 1;
+  }
+  if (j < text.size() && is_name_start(text[j])) {
+    std::size_t k = j;
+    while (k < text.size() && is_name_char(text[k])) ++k;
+    name = text.substr(j, k - j);
+    return k;
+  }
+  return i + 1;
+}
+
+bool parse_number(const std::string& text, double& value) {
+  const json parsed = json::parse(text, nullptr, false);
+  if (parsed.is_discarded() || !parsed.is_number()) return false;
+  value = parsed.get<double>();
+  return true;
+}
+
+// muparser callbacks: rand(x) is a deterministic hash of x in [0, 1), as in Houdini.
+double rand_function(double x) {
+  const std::uint64_t bits = hash64(std::string_view(reinterpret_cast<const char*>(&x), sizeof(x)));
+  return static_cast<double>(bits >> 11) * (1.0 / 9007199254740992.0);
+}
+double fit_function(double v, double old_min, double old_max, double new_min, double new_max) {
+  if (old_max == old_min) return new_min;
+  const double t = std::clamp((v - old_min) / (old_max - old_min), 0.0, 1.0);
+  return new_min + t * (new_max - new_min);
+}
+double clamp_function(double v, double low, double high) { return std::min(std::max(v, low), high); }
+
+struct ChannelContext {
+  ParamResolver* resolver;
+  const void* scope;
+  std::exception_ptr error;
+};
+
+}  // namespace
+
+double channel_callback(void* context, const char* reference);
+
+ParamResolver::ParamResolver(const Graph& graph, int frame_start, int frame_end)
+    : graph_(graph), frame_start_(frame_start), frame_end_(frame_end) {}
+
+json ParamResolver::resolve_node(const GraphNode& node, int frame) {
+  json params = json::object();
+  for (const ParamSpec& spec : node.spec->params) params[spec.name] = resolve_param(node, spec, frame);
+  return params;
+}
+
+json ParamResolver::variable(const std::string& name, const Scope& scope, bool in_expression) {
+  if (name == "F") return scope.frame;
+  if (name == "FSTART") return frame_start_;
+  if (name == "FEND") return frame_end_;
+  if (name == "HIP") return graph_.folder.string();
+  if (name == "OS") return scope.node->name;
+  auto it = graph_.vars.find(name);
+  if (it != graph_.vars.end()) {
+    if (!it->is_string()) return *it;
+    if (!expanding_vars_.insert(name).second) {
+      throw GraphError(scope.where->prefix() + "variable $" + name + " refers to itself");
+    }
+    const std::string value = expand_in(it->get<std::string>(), scope);
+    expanding_vars_.erase(name);
+    return value;
+  }
+  std::smatch match;
+  if (std::regex_match(name, match, kFramePadding)) {
+    if (in_expression) return scope.frame;
+    const int width = std::stoi(match[1].str());
+    char text[64];
+    std::snprintf(text, sizeof(text), "%0*d", std::min(width, 32), scope.frame);
+    return std::string(text);
+  }
+  if (name == "OUT") return (graph_.folder / "out").string();
+  std::vector<std::string> known = {"F", "FSTART", "FEND", "HIP", "OS", "OUT", "F4"};
+  for (auto var = graph_.vars.begin(); var != graph_.vars.end(); ++var) known.push_back(var.key());
+  throw GraphError(scope.where->prefix() + "unknown variable $" + name + did_you_mean(name, known));
+}
+
+std::string ParamResolver::expand(const std::string& text, const GraphNode& node, int frame,
+                                  const Where& where) {
+  return expand_in(text, Scope{&node, frame, &where});
+}
+
+std::string ParamResolver::expand_in(const std::string& text, const Scope& scope) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    if (text[i] != '$') {
+      out += text[i++];
+      continue;
+    }
+    if (i + 1 < text.size() && text[i + 1] == '$') {
+      out += '$';
+      i += 2;
+      continue;
+    }
+    std::string name;
+    const std::size_t next = read_reference(text, i, name);
+    if (name.empty()) {
+      throw GraphError(scope.where->prefix() + "a '$' that starts no variable in \"" + text +
+                       "\" (write $$ for a dollar sign)");
+    }
+    const json value = variable(name, scope, false);
+    out += value.is_string() ? value.get<std::string>() : number_text(value.get<double>());
+    i = next;
+  }
+  return out;
+}
+
+double ParamResolver::evaluate(const std::string& expression, const GraphNode& node, int frame,
+                               const Where& where) {
+  return evaluate_in(expression, Scope{&node, frame, &where});
+}
+
+double ParamResolver::evaluate_in(const std::string& expression, const Scope& scope) {
+  // $NAME references become muparser variables _v0, _v1, ... holding their numeric values.
+  std::string rewritten;
+  std::vector<std::string> names;
+  std::vector<double> values;
+  for (std::size_t i = 0; i < expression.size();) {
+    if (expression[i] != '$') {
+      rewritten += expression[i++];
+      continue;
+    }
+    std::string name;
+    const std::size_t next = read_reference(expression, i, name);
+    if (name.empty()) {
+      throw GraphError(scope.where->prefix() + "bad expression '" + expression + "': a '$' that starts no variable");
+    }
+    auto found = std::find(names.begin(), names.end(), name);
+    std::size_t index = static_cast<std::size_t>(found - names.begin());
+    if (found == names.end()) {
+      const json value = variable(name, scope, true);
+      double number = 0.0;
+      if (value.is_number()) {
+        number = value.get<double>();
+      } else if (!parse_number(value.get<std::string>(), number)) {
+        throw GraphError(scope.where->prefix() + "bad expression '" + expression + "': $" + name +
+                         " is the string \"" + value.get<std::string>() + "\", not a number");
+      }
+      names.push_back(name);
+      values.push_back(number);
+    }
+    rewritten += "_v" + std::to_string(index);
+    i = next;
+  }
+
+  ChannelContext context{this, &scope, nullptr};
+  double result = 0.0;
+  try {
+    mu::Parser parser;
+    for (std::size_t k = 0; k < values.size(); ++k) parser.DefineVar("_v" + std::to_string(k), &values[k]);
+    parser.DefineFunUserData("ch", channel_callback, &context, false);
+    parser.DefineFun("rand", rand_function);
+    parser.DefineFun("fit", fit_function);
+    parser.DefineFun("clamp", clamp_function);
+    parser.SetExpr(rewritten);
+    result = parser.Eval();
+  } catch (const mu::Parser::exception_type& e) {
+    if (context.error) std::rethrow_exception(context.error);
+    std::string message = e.GetMsg();
+    // Show the user's own names, not the internal ones.
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      message = std::regex_replace(message, std::regex("\\b_v" + std::to_string(k) + "\\b"), "$$" + names[k]);
+    }
+    throw GraphError(scope.where->prefix() + "bad expression '" + expression + "': " + message);
+  }
+  if (context.error) std::rethrow_exception(context.error);
+  if (!std::isfinite(result)) {
+    throw GraphError(scope.where->prefix() + "expression '" + expression + "' gives " + number_text(result) +
+                     ", expected a finite number");
+  }
+  return result;
+}
+
+double channel_callback(void* context_pointer, const char* reference) {
+  auto* context = static_cast<ChannelContext*>(context_pointer);
+  if (context->error) return 0.0;
+  try {
+    return context->resolver->channel(reference, *static_cast<const ParamResolver::Scope*>(context->scope));
+  } catch (...) {
+    context->error = std::current_exception();
+    return 0.0;
+  }
+}
+
+double ParamResolver::channel(const std::string& reference, const Scope& scope) {
+  // "node/param", "param" (this node), with ".x" ".y" ".z" for a component of a vector.
+  std::string node_name = scope.node->name;
+  std::string param = reference;
+  const auto slash = reference.find('/');
+  if (slash != std::string::npos) {
+    node_name = reference.substr(0, slash);
+    param = reference.substr(slash + 1);
+  }
+  int component = -1;
+  const auto dot = param.rfind('.');
+  if (dot != std::string::npos) {
+    const std::string suffix = param.substr(dot + 1);
+    if (suffix == "x") component = 0;
+    else if (suffix == "y") component = 1;
+    else if (suffix == "z") component = 2;
+    else throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): expected a component .x, .y or .z");
+    param = param.substr(0, dot);
+  }
+  const GraphNode* node = graph_.find(node_name);
+  if (!node) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): no node named '" + node_name + "'" +
+                     did_you_mean(node_name, graph_.node_names()));
+  }
+  const NodeSpec* spec = node->spec ? node->spec : Registry::instance().find(node->type);
+  const ParamSpec* target = spec ? spec->find_param(param) : nullptr;
+  if (!target) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): node '" + node_name +
+                     "' has no parameter '" + param + "'" +
+                     (spec ? did_you_mean(param, spec->param_names()) : std::string()));
+  }
+  const int components = param_components(target->type);
+  if (components == 0) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): parameter '" + param + "' is a " +
+                     param_type_name(target->type) + ", not a number");
+  }
+  if (components > 1 && (component < 0 || component >= components)) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): parameter '" + param + "' is a " +
+                     param_type_name(target->type) + "; name a component such as \"" + node_name + "/" +
+                     param + ".x\"");
+  }
+  if (components == 1 && component >= 0) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\"): parameter '" + param + "' has no components");
+  }
+  const std::string key = node_name + "/" + param;
+  if (!resolving_params_.insert(key).second) {
+    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\") depends on itself");
+  }
+  const json value = resolve_param(*node, *target, scope.frame);
+  resolving_params_.erase(key);
+  const json& chosen = components > 1 ? value[static_cast<std::size_t>(component)] : value;
+  return chosen.is_boolean() ? (chosen.get<bool>() ? 1.0 : 0.0) : chosen.get<double>();
+}
+
+double ParamResolver::scalar(const json& raw, const ParamSpec& spec, const Scope& scope, std::string* origin) {
+  if (raw.is_number()) return raw.get<double>();
+  std::string expression;
+  if (raw.is_string()) {
+    expression = raw.get<std::string>();
+  } else if (raw.is_object() && raw.size() == 1 && raw.contains("expr") && raw["expr"].is_string()) {
+    expression = raw["expr"].get<std::string>();
+  } else {
+    throw GraphError(scope.where->prefix() + "expected " + spec.range_text() + ", got " + raw.dump());
+  }
+  if (origin) *origin = " (from expression '" + expression + "')";
+  return evaluate_in(expression, scope);
+}
+
+json ParamResolver::resolve_param(const GraphNode& node, const ParamSpec& spec, int frame) {
+  const Where where = graph_.where(node, spec.name);
+  const Scope scope{&node, frame, &where};
+  const json& raw = node.params.contains(spec.name) ? node.params[spec.name] : spec.default_value;
+  const std::string expected = "expected " + spec.range_text();
+
+  auto checked = [&](double value, const std::string& origin) -> json {
+    const bool integral = spec.type == ParamType::kInt || spec.type == ParamType::kInt2;
+    const std::string got = ", got " + number_text(value) + origin;
+    if (integral && std::fabs(value - std::nearbyint(value)) > 1e-9 * std::max(1.0, std::fabs(value))) {
+      throw GraphError(where.prefix() + expected + got);
+    }
+    const std::string kind = integral ? "an integer" : "a number";
+    auto bound = [&](const char* op, double limit) {
+      return where.prefix() + "expected " + (param_components(spec.type) > 1 ? "each component to be " : "") +
+             kind + " " + op + " " + number_text(limit) + got;
+    };
+    if (spec.min && (spec.min_exclusive ? !(value > *spec.min) : !(value >= *spec.min))) {
+      throw GraphError(bound(spec.min_exclusive ? ">" : ">=", *spec.min));
+    }
+    if (spec.max && (spec.max_exclusive ? !(value < *spec.max) : !(value <= *spec.max))) {
+      throw GraphError(bound(spec.max_exclusive ? "<" : "<=", *spec.max));
+    }
+    if (integral) return static_cast<long long>(std::nearbyint(value));
+    return value;
+  };
+
+  switch (spec.type) {
+    case ParamType::kBool: {
+      if (raw.is_boolean()) return raw;
+      if (raw.is_number_integer() && (raw == 0 || raw == 1)) return raw == 1;
+      if (raw.is_string() || raw.is_object()) return scalar(raw, spec, scope, nullptr) != 0.0;
+      throw GraphError(where.prefix() + expected + ", got " + raw.dump());
+    }
+    case ParamType::kInt:
+    case ParamType::kFloat: {
+      std::string origin;
+      const double value = scalar(raw, spec, scope, &origin);
+      return checked(value, origin);
+    }
+    case ParamType::kInt2:
+    case ParamType::kFloat2:
+    case ParamType::kFloat3: {
+      const std::size_t n = static_cast<std::size_t>(param_components(spec.type));
+      if (!raw.is_array() || raw.size() != n) throw GraphError(where.prefix() + expected + ", got " + raw.dump());
+      json out = json::array();
+      for (std::size_t i = 0; i < n; ++i) {
+        std::string origin;
+        const double value = scalar(raw[i], spec, scope, &origin);
+        out.push_back(checked(value, origin));
+      }
+      return out;
+    }
+    case ParamType::kString:
+    case ParamType::kEnum:
+    case ParamType::kInputFile:
+    case ParamType::kOutputFile: {
+      if (!raw.is_string()) throw GraphError(where.prefix() + expected + ", got " + raw.dump());
+      std::string value = expand_in(raw.get<std::string>(), scope);
+      if (spec.type == ParamType::kEnum &&
+          std::find(spec.choices.begin(), spec.choices.end(), value) == spec.choices.end()) {
+        throw GraphError(where.prefix() + expected + ", got '" + value + "'" + did_you_mean(value, spec.choices));
+      }
+      if (spec.type == ParamType::kInputFile || spec.type == ParamType::kOutputFile) {
+        if (value.empty()) throw GraphError(where.prefix() + "expected " + spec.range_text() + ", got an empty path");
+        fs::path path(value);
+        // Relative paths are relative to the graph file's folder ($HIP), not the working directory:
+        // a farm task runs the same graph from anywhere.
+        if (path.is_relative()) path = graph_.folder / path;
+        path = path.lexically_normal();
+        if (!spec.extensions.empty()) {
+          std::string extension = path.extension().string();
+          std::transform(extension.begin(), extension.end(), extension.begin(),
+                         [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+          if (std::find(spec.extensions.begin(), spec.extensions.end(), extension) == spec.extensions.end()) {
+            throw GraphError(where.prefix() + expected + ", got '" + value + "'");
+          }
+        }
+        value = path.string();
+      }
+      return value;
+    }
+  }
+  return raw;
+}
+
+}  // namespace scatree::graph

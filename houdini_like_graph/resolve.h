@@ -1,0 +1,50 @@
+// Turns raw parameter values into typed, range-checked values for one node at one frame:
+// `$VARS` in strings, `{"expr": ...}` and numeric strings through muparser, `ch("node/param")`.
+#pragma once
+
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "houdini_like_graph/graph.h"
+
+namespace scatree::graph {
+
+class ParamResolver {
+ public:
+  // `frame_start`/`frame_end` are $FSTART and $FEND.
+  ParamResolver(const Graph& graph, int frame_start, int frame_end);
+
+  // Every parameter of the node type (defaults filled in), typed: bools, integers, numbers,
+  // lists of numbers, strings, absolute paths. Throws GraphError naming file, line, node, type,
+  // parameter and what was expected.
+  nlohmann::json resolve_node(const GraphNode& node, int frame);
+  nlohmann::json resolve_param(const GraphNode& node, const ParamSpec& spec, int frame);
+
+  // `$VAR`, `${VAR}`, `$F4` (frame padded to 4 digits) and `$$` (a dollar sign) in `text`.
+  std::string expand(const std::string& text, const GraphNode& node, int frame, const Where& where);
+  // A muparser expression over numeric variables and ch().
+  double evaluate(const std::string& expression, const GraphNode& node, int frame, const Where& where);
+
+ private:
+  struct Scope {
+    const GraphNode* node;
+    int frame;
+    const Where* where;
+  };
+  nlohmann::json variable(const std::string& name, const Scope& scope, bool in_expression);
+  std::string expand_in(const std::string& text, const Scope& scope);
+  double evaluate_in(const std::string& expression, const Scope& scope);
+  double scalar(const nlohmann::json& raw, const ParamSpec& spec, const Scope& scope, std::string* origin);
+  double channel(const std::string& reference, const Scope& scope);
+  friend double channel_callback(void* context, const char* reference);
+
+  const Graph& graph_;
+  int frame_start_;
+  int frame_end_;
+  std::set<std::string> expanding_vars_;   // cycle detection in vars
+  std::set<std::string> resolving_params_; // cycle detection in ch()
+};
+
+}  // namespace scatree::graph

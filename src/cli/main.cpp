@@ -1,0 +1,180 @@
+// scatree: run, check, list and draw Houdini-like graph files.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <regex>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/log.h"
+#include "houdini_like_graph/catalogue.h"
+#include "houdini_like_graph/evaluator.h"
+#include "houdini_like_graph/graph.h"
+
+namespace fs = std::filesystem;
+using namespace scatree;
+
+namespace {
+
+struct GraphOptions {
+  std::string path;
+  std::vector<std::string> sets;
+  std::vector<std::string> vars;
+};
+
+void add_graph_options(CLI::App& command, GraphOptions& options) {
+  command.add_option("GRAPH", options.path, "graph file (scatree-graph/1 JSON)")->required();
+  command.add_option("--set", options.sets, "override a parameter: node.param=value (JSON value or plain text)");
+  command.add_option("--var", options.vars, "set a variable: NAME=value");
+}
+
+graph::Graph load(const GraphOptions& options) {
+  graph::Graph g = graph::parse_graph_file(options.path);
+  for (const std::string& var : options.vars) graph::apply_var(g, var);
+  for (const std::string& set : options.sets) graph::apply_set(g, set);
+  graph::check_graph(g);
+  return g;
+}
+
+std::vector<int> parse_frames(const std::optional<int>& frame, const std::string& range) {
+  if (frame) return {*frame};
+  if (range.empty()) return {};
+  std::smatch match;
+  if (!std::regex_match(range, match, std::regex("(-?[0-9]+)-(-?[0-9]+)"))) {
+    throw GraphError("command line (--frames " + range + "): expected A-B, such as 1-24");
+  }
+  const int start = std::stoi(match[1].str());
+  const int end = std::stoi(match[2].str());
+  if (end < start) throw GraphError("command line (--frames " + range + "): the end frame is before the start");
+  if (end - start > 1000000) throw GraphError("command line (--frames " + range + "): more than a million frames");
+  std::vector<int> frames;
+  for (int f = start; f <= end; ++f) frames.push_back(f);
+  return frames;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  install_interrupt_handlers();
+
+  CLI::App app{"scatree: procedural trees from Houdini-like graph files"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "scatree 0.1.0");
+  bool quiet = false;
+  app.add_flag("--quiet,-q", quiet, "print nothing but errors");
+
+  GraphOptions run_options;
+  std::optional<int> frame;
+  std::string frame_range;
+  std::vector<std::string> node_names;
+  int threads = 0;
+  std::string cache_folder;
+  std::string report_path;
+  CLI::App* run = app.add_subcommand("run", "cook a graph's outputs (its rop_* nodes, or --node)");
+  add_graph_options(*run, run_options);
+  auto* frame_option = run->add_option("--frame", frame, "cook this frame alone (the farm case)");
+  run->add_option("--frames", frame_range, "cook the frames A-B (default: the graph's \"frames\")")->excludes(frame_option);
+  run->add_option("--node", node_names, "cook this node instead of the rop_* nodes (repeatable)");
+  run->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+  run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
+  run->add_option("--report", report_path, "write a JSON report of what each node did");
+  run->add_flag("--quiet,-q", quiet, "print nothing but errors");
+
+  GraphOptions check_options;
+  CLI::App* check = app.add_subcommand("check", "parse and validate a graph without cooking it");
+  add_graph_options(*check, check_options);
+
+  std::string node_type;
+  bool json_output = false;
+  bool markdown_output = false;
+  CLI::App* nodes = app.add_subcommand("nodes", "the node catalogue, from the registry");
+  nodes->add_option("TYPE", node_type, "one node type");
+  auto* json_flag = nodes->add_flag("--json", json_output, "as JSON");
+  nodes->add_flag("--markdown", markdown_output, "as Markdown (docs/nodes.md)")->excludes(json_flag);
+
+  GraphOptions dot_options;
+  CLI::App* dot = app.add_subcommand("dot", "print a graph's network as Graphviz DOT");
+  add_graph_options(*dot, dot_options);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  set_verbosity(quiet ? Verbosity::kQuiet : Verbosity::kNormal);
+
+  std::unique_ptr<graph::Evaluator> evaluator;
+  graph::Graph graph_for_run;
+  try {
+    if (*nodes) {
+      if (!node_type.empty()) {
+        const graph::NodeSpec* spec = graph::Registry::instance().find(node_type);
+        if (!spec) throw GraphError("unknown node type '" + node_type + "'");
+        std::cout << (json_output ? graph::spec_json(*spec).dump(2) + "\n" : graph::spec_text(*spec));
+      } else if (json_output) {
+        std::cout << graph::catalogue_json().dump(2) << "\n";
+      } else if (markdown_output) {
+        std::cout << graph::catalogue_markdown();
+      } else {
+        std::cout << graph::catalogue_text();
+      }
+      return 0;
+    }
+    if (*dot) {
+      std::cout << graph::graph_dot(load(dot_options));
+      return 0;
+    }
+    if (*check) {
+      graph::Graph g = load(check_options);
+      graph::Evaluator plan_only(g, {});
+      plan_only.plan();
+      std::cout << check_options.path << ": ok (" << g.nodes.size() << " nodes, frames "
+                << plan_only.frames().front() << "-" << plan_only.frames().back() << ")\n";
+      return 0;
+    }
+
+    graph_for_run = load(run_options);
+    graph::RunOptions options;
+    options.frames = parse_frames(frame, frame_range);
+    options.outputs = node_names;
+    if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
+    evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
+    evaluator->plan();
+
+    const int parallelism = threads > 0 ? threads : tbb::info::default_concurrency();
+    tbb::global_control control(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(parallelism));
+    nlohmann::json report = evaluator->run();
+    report["threads"] = parallelism;
+    for (const auto& entry : report["nodes"]) {
+      if (entry["output"].contains("files")) {
+        for (const auto& file : entry["output"]["files"]) log_info("wrote " + file.get<std::string>());
+      }
+    }
+    if (!report_path.empty()) write_file_atomically(report_path, report.dump(2) + "\n");
+    return 0;
+  } catch (const Error& e) {
+    log_error(e.what());
+    if (evaluator && !report_path.empty() && e.kind() != ErrorKind::kGraph) {
+      try {
+        const nlohmann::json report = {{"graph", fs::absolute(run_options.path).lexically_normal().string()},
+                                       {"status", e.kind() == ErrorKind::kInterrupted ? "interrupted" : "failed"},
+                                       {"error", e.what()},
+                                       {"nodes", evaluator->entries()}};
+        write_file_atomically(report_path, report.dump(2) + "\n");
+      } catch (const std::exception&) {
+        // The original error is the one worth reporting.
+      }
+    }
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    log_error(std::string("internal error: ") + e.what());
+    return 1;
+  }
+}

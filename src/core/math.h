@@ -1,0 +1,27 @@
+// Small-vector math for all of scatree: Imath's vectors and matrices (the VFX-standard types,
+// light headers) rather than a home-made set.
+#pragma once
+
+#include <Imath/ImathMatrix.h>
+#include <Imath/ImathVec.h>
+
+namespace scatree {
+
+using Vec2f = Imath::V2f;
+using Vec3f = Imath::V3f;
+using Vec3d = Imath::V3d;
+using Mat44d = Imath::M44d;
+
+constexpr double kPi = 3.14159265358979323846;
+inline double radians(double degrees) { return degrees * kPi / 180.0; }
+
+}  // namespace scatree
+
+namespace scatree {
+
+// Scale, then rotate (about X, then Y, then Z, in degrees), both about `pivot`, then translate;
+// Houdini's default SRT order. Row vectors, as Imath: p' = p * m.
+Mat44d compose_transform(const Vec3d& translate, const Vec3d& rotate_degrees, const Vec3d& scale,
+                         const Vec3d& pivot = Vec3d(0.0));
+
+}  // namespace scatree

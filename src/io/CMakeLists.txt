@@ -1,0 +1,5 @@
+add_library(scatree_io STATIC
+  mesh.cpp
+  mesh_files.cpp
+)
+target_link_libraries(scatree_io PUBLIC scatree_core PRIVATE CGAL::CGAL)

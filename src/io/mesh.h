@@ -1,0 +1,43 @@
+// The triangle mesh that flows between nodes, and the checks every loaded mesh passes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <vector>
+
+#include "core/error.h"
+#include "core/math.h"
+
+namespace scatree::io {
+
+using Triangle = std::array<std::uint32_t, 3>;
+
+// Positions in world units; triangles wind counter-clockwise seen from outside.
+struct Mesh {
+  std::vector<Vec3f> positions;
+  std::vector<Triangle> triangles;
+};
+
+// A mesh that cannot be used: empty, non-finite, indices out of range, nothing but zero-area faces.
+class MeshError : public RuntimeError {
+ public:
+  using RuntimeError::RuntimeError;
+};
+
+// Throws MeshError with a sentence saying what is wrong and where (vertex or face index).
+void validate_mesh(const Mesh& mesh);
+
+// Applies an affine transform (column vectors as Imath: p' = p * m). A mirroring transform
+// (negative determinant) also reverses the winding, so outside stays outside.
+void transform_mesh(Mesh& mesh, const Mat44d& matrix);
+
+// The meshes one after another, indices offset.
+Mesh merge_meshes(const std::vector<const Mesh*>& meshes);
+
+// Compact binary form for the on-disk cache. read_mesh_binary throws RuntimeError on a truncated
+// or foreign stream.
+void write_mesh_binary(const Mesh& mesh, std::ostream& out);
+Mesh read_mesh_binary(std::istream& in);
+
+}  // namespace scatree::io

@@ -1,0 +1,141 @@
+// The one translation unit that includes CGAL's stream support.
+#include "io/mesh_files.h"
+
+#include <CGAL/IO/OBJ.h>
+#include <CGAL/IO/OFF.h>
+#include <CGAL/IO/PLY.h>
+#include <CGAL/IO/STL.h>
+#include <CGAL/Simple_cartesian.h>
+
+#include <algorithm>
+#include <cctype>
+#include <system_error>
+
+#include "core/atomic_file.h"
+
+namespace fs = std::filesystem;
+
+namespace scatree::io {
+namespace {
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using Polygon = std::vector<std::size_t>;
+
+const char* format_name(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kObj: return "OBJ";
+    case MeshFormat::kPly: return "PLY";
+    case MeshFormat::kStl: return "STL";
+    case MeshFormat::kOff: return "OFF";
+  }
+  return "?";
+}
+
+bool read_soup(MeshFormat format, const std::string& path, std::vector<Point>& points,
+               std::vector<Polygon>& polygons) {
+  switch (format) {
+    case MeshFormat::kObj: return CGAL::IO::read_OBJ(path, points, polygons);
+    case MeshFormat::kPly: return CGAL::IO::read_PLY(path, points, polygons);
+    case MeshFormat::kStl: return CGAL::IO::read_STL(path, points, polygons);
+    case MeshFormat::kOff: return CGAL::IO::read_OFF(path, points, polygons);
+  }
+  return false;
+}
+
+}  // namespace
+
+std::optional<MeshFormat> mesh_format_for(const fs::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (extension == ".obj") return MeshFormat::kObj;
+  if (extension == ".ply") return MeshFormat::kPly;
+  if (extension == ".stl") return MeshFormat::kStl;
+  if (extension == ".off") return MeshFormat::kOff;
+  return std::nullopt;
+}
+
+std::string mesh_formats_text() { return "OBJ, PLY, STL or OFF (.obj .ply .stl .off)"; }
+
+Mesh read_mesh_file(const fs::path& path) {
+  const auto format = mesh_format_for(path);
+  if (!format) {
+    throw RuntimeError(path.string() + ": unknown mesh format '" + path.extension().string() +
+                       "', expected " + mesh_formats_text());
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw RuntimeError(path.string() + ": no such file");
+
+  std::vector<Point> points;
+  std::vector<Polygon> polygons;
+  if (!read_soup(*format, path.string(), points, polygons)) {
+    if (fs::file_size(path, ec) == 0) throw MeshError(path.string() + ": empty mesh: the file is empty");
+    throw MeshError(path.string() + ": not a readable " + std::string(format_name(*format)) +
+                    " file (a malformed line, a non-numeric coordinate, a face index out of "
+                    "range, or no faces)");
+  }
+
+  Mesh mesh;
+  mesh.positions.reserve(points.size());
+  for (const Point& p : points) {
+    mesh.positions.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                static_cast<float>(p.z()));
+  }
+  mesh.triangles.reserve(polygons.size());
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
+    const Polygon& polygon = polygons[f];
+    if (polygon.size() < 3) {
+      throw MeshError(path.string() + ": face " + std::to_string(f) + " has " +
+                      std::to_string(polygon.size()) + " corners, expected at least 3");
+    }
+    for (std::size_t index : polygon) {
+      if (index >= points.size()) {
+        throw MeshError(path.string() + ": face " + std::to_string(f) + " refers to vertex " +
+                        std::to_string(index) + ", but the file has " +
+                        std::to_string(points.size()) + " vertices");
+      }
+    }
+    for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
+      mesh.triangles.push_back({static_cast<std::uint32_t>(polygon[0]),
+                                static_cast<std::uint32_t>(polygon[k]),
+                                static_cast<std::uint32_t>(polygon[k + 1])});
+    }
+  }
+  try {
+    validate_mesh(mesh);
+  } catch (const MeshError& e) {
+    throw MeshError(path.string() + ": " + e.what());
+  }
+  return mesh;
+}
+
+void write_mesh_file(const Mesh& mesh, const fs::path& path) {
+  const auto format = mesh_format_for(path);
+  if (!format) {
+    throw RuntimeError(path.string() + ": unknown mesh format '" + path.extension().string() +
+                       "', expected " + mesh_formats_text());
+  }
+  std::vector<Point> points;
+  points.reserve(mesh.positions.size());
+  for (const Vec3f& p : mesh.positions) points.emplace_back(p.x, p.y, p.z);
+  std::vector<Polygon> polygons;
+  polygons.reserve(mesh.triangles.size());
+  for (const Triangle& t : mesh.triangles) polygons.push_back({t[0], t[1], t[2]});
+
+  AtomicFile file(path);
+  const std::string temporary = file.temporary_path().string();
+  // Nine significant digits round-trip every float exactly.
+  const auto precision = CGAL::parameters::stream_precision(9);
+  bool written = false;
+  switch (*format) {
+    case MeshFormat::kObj: written = CGAL::IO::write_OBJ(temporary, points, polygons, precision); break;
+    case MeshFormat::kPly: written = CGAL::IO::write_PLY(temporary, points, polygons, precision); break;
+    case MeshFormat::kStl: written = CGAL::IO::write_STL(temporary, points, polygons, precision); break;
+    case MeshFormat::kOff: written = CGAL::IO::write_OFF(temporary, points, polygons, precision); break;
+  }
+  if (!written) throw RuntimeError(path.string() + ": cannot write " + format_name(*format) + " file");
+  file.commit();
+}
+
+}  // namespace scatree::io
