@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "core/text.h"
+
 namespace scatree::graph {
 namespace {
 
@@ -20,14 +22,21 @@ std::string input_line(const InputSpec& input) {
 }
 
 std::string value_text(const nlohmann::json& value) {
-  return value.is_string() ? "\"" + value.get<std::string>() + "\"" : value.dump();
+  if (value.is_string()) return "\"" + value.get<std::string>() + "\"";
+  if (value.is_number()) return format_number(value.get<double>());
+  if (value.is_array()) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < value.size(); ++i) text += (i ? ", " : "") + value_text(value[i]);
+    return text + "]";
+  }
+  return value.dump();
 }
 
 std::string bound_text(const ParamSpec& p) {
   if (!p.min && !p.max) return p.type == ParamType::kEnum ? p.range_text() : "";
-  std::string text = p.min ? std::string(p.min_exclusive ? "(" : "[") + nlohmann::json(*p.min).dump() : "(-inf";
+  std::string text = p.min ? std::string(p.min_exclusive ? "(" : "[") + format_number(*p.min) : "(-inf";
   text += ", ";
-  text += p.max ? nlohmann::json(*p.max).dump() + (p.max_exclusive ? ")" : "]") : "inf)";
+  text += p.max ? format_number(*p.max) + (p.max_exclusive ? ")" : "]") : "inf)";
   return text;
 }
 

@@ -34,7 +34,9 @@ void Evaluator::plan() {
   if (frames_.empty()) {
     for (int f = graph_.frame_start; f <= graph_.frame_end; ++f) frames_.push_back(f);
   }
-  if (options_.outputs.empty()) {
+  if (options_.every_node) {
+    for (const GraphNode& node : graph_.nodes) outputs_.push_back(&node);
+  } else if (options_.outputs.empty()) {
     for (const GraphNode& node : graph_.nodes) {
       if (node.spec->is_output()) outputs_.push_back(&node);
     }

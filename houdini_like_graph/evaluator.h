@@ -25,6 +25,7 @@ struct RunOptions {
   std::vector<int> frames;            // empty: the graph's frame range
   std::vector<std::string> outputs;   // --node; empty: every rop_* node
   std::optional<std::filesystem::path> cache_folder;
+  bool every_node = false;            // plan every node, needed or not (`scatree check`)
 };
 
 class Evaluator {

@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "core/text.h"
+
 namespace scatree::graph {
 namespace {
-
-// Numbers in messages: integers without a decimal point, others in shortest round-trip form.
-std::string number_text(double value) { return nlohmann::json(value).dump(); }
 
 ParamSpec make(std::string name, ParamType type, nlohmann::json default_value, std::string doc) {
   ParamSpec spec;
@@ -79,12 +78,12 @@ std::string ParamSpec::range_text() const {
                                      : "a list of " + std::to_string(components) +
                                            (integral ? " integers" : " numbers");
   if (min && max) {
-    text += std::string(" in ") + (min_exclusive ? "(" : "[") + number_text(*min) + ", " +
-            number_text(*max) + (max_exclusive ? ")" : "]");
+    text += std::string(" in ") + (min_exclusive ? "(" : "[") + format_number(*min) + ", " +
+            format_number(*max) + (max_exclusive ? ")" : "]");
   } else if (min) {
-    text += (min_exclusive ? " > " : " >= ") + number_text(*min);
+    text += (min_exclusive ? " > " : " >= ") + format_number(*min);
   } else if (max) {
-    text += (max_exclusive ? " < " : " <= ") + number_text(*max);
+    text += (max_exclusive ? " < " : " <= ") + format_number(*max);
   }
   return text;
 }

@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "core/hash.h"
+#include "core/text.h"
 #include "houdini_like_graph/suggest.h"
 
 namespace fs = std::filesystem;
@@ -20,13 +21,6 @@ const std::regex kFramePadding("F([0-9]+)");
 
 bool is_name_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
 bool is_name_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
-
-std::string number_text(double value) {
-  if (std::nearbyint(value) == value && std::fabs(value) < 1e15) {
-    return std::to_string(static_cast<long long>(value));
-  }
-  return json(value).dump();
-}
 
 // A variable reference at text[i] == '$': sets `name` and returns the index after it, or
 // returns i + 1 with an empty name for a lone '$'.
@@ -140,7 +134,7 @@ std::string ParamResolver::expand_in(const std::string& text, const Scope& scope
                        "\" (write $$ for a dollar sign)");
     }
     const json value = variable(name, scope, false);
-    out += value.is_string() ? value.get<std::string>() : number_text(value.get<double>());
+    out += value.is_string() ? value.get<std::string>() : format_number(value.get<double>());
     i = next;
   }
   return out;
@@ -206,7 +200,7 @@ double ParamResolver::evaluate_in(const std::string& expression, const Scope& sc
   }
   if (context.error) std::rethrow_exception(context.error);
   if (!std::isfinite(result)) {
-    throw GraphError(scope.where->prefix() + "expression '" + expression + "' gives " + number_text(result) +
+    throw GraphError(scope.where->prefix() + "expression '" + expression + "' gives " + format_number(result) +
                      ", expected a finite number");
   }
   return result;
@@ -299,14 +293,14 @@ json ParamResolver::resolve_param(const GraphNode& node, const ParamSpec& spec, 
 
   auto checked = [&](double value, const std::string& origin) -> json {
     const bool integral = spec.type == ParamType::kInt || spec.type == ParamType::kInt2;
-    const std::string got = ", got " + number_text(value) + origin;
+    const std::string got = ", got " + format_number(value) + origin;
     if (integral && std::fabs(value - std::nearbyint(value)) > 1e-9 * std::max(1.0, std::fabs(value))) {
       throw GraphError(where.prefix() + expected + got);
     }
     const std::string kind = integral ? "an integer" : "a number";
     auto bound = [&](const char* op, double limit) {
       return where.prefix() + "expected " + (param_components(spec.type) > 1 ? "each component to be " : "") +
-             kind + " " + op + " " + number_text(limit) + got;
+             kind + " " + op + " " + format_number(limit) + got;
     };
     if (spec.min && (spec.min_exclusive ? !(value > *spec.min) : !(value >= *spec.min))) {
       throw GraphError(bound(spec.min_exclusive ? ">" : ">=", *spec.min));

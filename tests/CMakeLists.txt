@@ -1,1 +1,27 @@
-# placeholder until tests land
+include(GoogleTest)
+
+add_library(scatree_test_support STATIC support/support.cpp)
+target_include_directories(scatree_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(scatree_test_support PUBLIC GTest::gtest scatree_core nlohmann_json::nlohmann_json)
+target_compile_definitions(scatree_test_support PUBLIC
+  SCATREE_BINARY="$<TARGET_FILE:scatree>"
+  SCATREE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# One test executable per folder, each a ctest target of its own.
+function(scatree_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE scatree_test_support GTest::gtest_main)
+  add_dependencies(${name} scatree)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+endfunction()
+
+scatree_test(test_core core/test_core.cpp)
+target_link_libraries(test_core PRIVATE scatree_core)
+
+scatree_test(test_io io/test_mesh.cpp)
+target_link_libraries(test_io PRIVATE scatree_io)
+
+scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_registry.cpp $<TARGET_OBJECTS:scatree_nodes>)
+target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
+
+scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp)

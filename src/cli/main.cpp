@@ -133,8 +133,13 @@ int main(int argc, char** argv) {
     }
     if (*check) {
       graph::Graph g = load(check_options);
-      graph::Evaluator plan_only(g, {});
+      graph::RunOptions every_node;
+      every_node.every_node = true;
+      graph::Evaluator plan_only(g, every_node);
       plan_only.plan();
+      const bool has_output = std::any_of(g.nodes.begin(), g.nodes.end(),
+                                          [](const graph::GraphNode& n) { return n.spec->is_output(); });
+      if (!has_output) log_warning(check_options.path + ": no output (rop_*) nodes; `run` needs --node");
       std::cout << check_options.path << ": ok (" << g.nodes.size() << " nodes, frames "
                 << plan_only.frames().front() << "-" << plan_only.frames().back() << ")\n";
       return 0;
