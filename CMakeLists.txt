@@ -30,9 +30,15 @@ add_library(xxhash::xxhash UNKNOWN IMPORTED)
 set_target_properties(xxhash::xxhash PROPERTIES
   IMPORTED_LOCATION ${XXHASH_LIBRARY} INTERFACE_INCLUDE_DIRECTORIES ${XXHASH_INCLUDE_DIR})
 find_package(Imath REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(embree 3 REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)
+add_subdirectory(src/volume)
+add_subdirectory(src/meshing)
+add_subdirectory(src/sampling)
 add_subdirectory(houdini_like_graph)
 add_subdirectory(src/cli)
 

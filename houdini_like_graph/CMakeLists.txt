@@ -11,15 +11,26 @@ add_library(scatree_graph STATIC
   suggest.cpp
 )
 target_include_directories(scatree_graph PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io nlohmann_json::nlohmann_json PRIVATE PkgConfig::MUPARSER)
+target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io scatree_volume nlohmann_json::nlohmann_json PRIVATE PkgConfig::MUPARSER)
 
 # One file per node type. An object library, so every registration line is linked in.
 add_library(scatree_nodes OBJECT
+  nodes/box.cpp
+  nodes/cone.cpp
   nodes/file_mesh.cpp
+  nodes/file_points.cpp
   nodes/merge.cpp
   nodes/null.cpp
   nodes/rop_geometry.cpp
+  nodes/rop_vdb.cpp
+  nodes/scatter.cpp
+  nodes/sphere.cpp
   nodes/switch.cpp
+  nodes/torus.cpp
   nodes/transform.cpp
+  nodes/vdb_combine.cpp
+  nodes/vdb_from_polygons.cpp
+  nodes/vdb_reshape.cpp
+  nodes/vdb_smooth_sdf.cpp
 )
-target_link_libraries(scatree_nodes PUBLIC scatree_graph)
+target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing)

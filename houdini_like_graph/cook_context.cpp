@@ -7,9 +7,9 @@
 namespace scatree::graph {
 
 CookContext::CookContext(const NodeSpec& spec, std::string node, int frame, const nlohmann::json& params,
-                         std::vector<DataPtr> inputs, Where where)
+                         std::vector<DataPtr> inputs, Where where, Limits limits)
     : spec_(spec), node_(std::move(node)), frame_(frame), params_(params), inputs_(std::move(inputs)),
-      where_(std::move(where)) {}
+      where_(std::move(where)), limits_(limits) {}
 
 const nlohmann::json& CookContext::get(const std::string& name) const {
   if (!spec_.find_param(name)) {

@@ -2,6 +2,7 @@
 // report files and fail with context. Nodes read parameters by name at the point of use.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -17,12 +18,19 @@ namespace scatree::graph {
 
 struct NodeSpec;
 
+// Budgets from the command line that no graph may exceed.
+struct Limits {
+  std::uint64_t max_voxels = 2'000'000'000ULL;  // per grid, over its bounding box (--max-voxels)
+  std::uint64_t max_points = 100'000'000ULL;    // per point cloud (--max-points)
+};
+
 class CookContext {
  public:
   CookContext(const NodeSpec& spec, std::string node, int frame, const nlohmann::json& params,
-              std::vector<DataPtr> inputs, Where where);
+              std::vector<DataPtr> inputs, Where where, Limits limits = {});
 
   const std::string& node() const { return node_; }
+  const Limits& limits() const { return limits_; }
   int frame() const { return frame_; }
 
   double number(const std::string& name) const;
@@ -60,6 +68,7 @@ class CookContext {
   const nlohmann::json& params_;
   std::vector<DataPtr> inputs_;
   Where where_;
+  Limits limits_;
   std::vector<std::filesystem::path> files_;
 };
 

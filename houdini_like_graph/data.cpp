@@ -35,6 +35,25 @@ nlohmann::json MeshData::summary() const {
 
 void MeshData::save(std::ostream& out) const { io::write_mesh_binary(mesh_, out); }
 
+nlohmann::json LevelSetData::summary() const {
+  nlohmann::json out = details_;
+  out["active_voxels"] = level_set_.active_voxels();
+  out["voxel_size"] = level_set_.voxel_size();
+  return out;
+}
+
+void LevelSetData::save(std::ostream& out) const {
+  const std::string details = details_.dump();
+  const std::uint64_t size = details.size();
+  out.write(reinterpret_cast<const char*>(&size), sizeof(size));
+  out.write(details.data(), static_cast<std::streamsize>(size));
+  level_set_.save(out);
+}
+
+nlohmann::json PointsData::summary() const { return {{"points", points_.size()}}; }
+
+void PointsData::save(std::ostream& out) const { io::write_points_binary(points_, out); }
+
 nlohmann::json FilesData::summary() const {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& file : files_) files.push_back(file.string());
@@ -48,6 +67,16 @@ void FilesData::save(std::ostream&) const {
 DataPtr load_data(DataKind kind, std::istream& in) {
   switch (kind) {
     case DataKind::kMesh: return std::make_shared<MeshData>(io::read_mesh_binary(in));
+    case DataKind::kPoints: return std::make_shared<PointsData>(io::read_points_binary(in));
+    case DataKind::kLevelSet: {
+      std::uint64_t size = 0;
+      in.read(reinterpret_cast<char*>(&size), sizeof(size));
+      if (!in || size > (1u << 20)) throw RuntimeError("damaged level set data");
+      std::string details(size, '\0');
+      in.read(details.data(), static_cast<std::streamsize>(size));
+      if (!in) throw RuntimeError("damaged level set data");
+      return std::make_shared<LevelSetData>(volume::LevelSet::load(in), nlohmann::json::parse(details));
+    }
     default: throw RuntimeError(std::string("no cache format for ") + data_kind_name(kind));
   }
 }

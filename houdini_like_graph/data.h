@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "io/mesh.h"
+#include "io/points.h"
+#include "volume/level_set.h"
 
 namespace scatree::graph {
 
@@ -43,6 +45,33 @@ class MeshData : public Data {
 
  private:
   io::Mesh mesh_;
+};
+
+class LevelSetData : public Data {
+ public:
+  // `details` adds node-specific figures to the report (e.g. ambiguous voxels).
+  explicit LevelSetData(volume::LevelSet level_set, nlohmann::json details = nlohmann::json::object())
+      : level_set_(std::move(level_set)), details_(std::move(details)) {}
+  const volume::LevelSet& level_set() const { return level_set_; }
+  DataKind kind() const override { return DataKind::kLevelSet; }
+  nlohmann::json summary() const override;
+  void save(std::ostream& out) const override;
+
+ private:
+  volume::LevelSet level_set_;
+  nlohmann::json details_;
+};
+
+class PointsData : public Data {
+ public:
+  explicit PointsData(io::PointCloud points) : points_(std::move(points)) {}
+  const io::PointCloud& points() const { return points_; }
+  DataKind kind() const override { return DataKind::kPoints; }
+  nlohmann::json summary() const override;
+  void save(std::ostream& out) const override;
+
+ private:
+  io::PointCloud points_;
 };
 
 // The result of an output node: the files it wrote.

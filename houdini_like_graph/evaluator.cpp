@@ -110,6 +110,13 @@ Evaluator::Instance& Evaluator::instantiate(const GraphNode& node, int frame) {
   const int frame_end = graph_.has_frames ? graph_.frame_end : frames_.back();
   ParamResolver resolver(graph_, frame_start, frame_end);
   instance.params = resolver.resolve_node(node, frame);
+  if (node.spec->check_params) {
+    try {
+      node.spec->check_params(instance.params);
+    } catch (const ParamProblem& e) {
+      throw GraphError(graph_.where(node, e.param).prefix() + e.what());
+    }
+  }
 
   std::vector<std::size_t> selected;
   if (node.spec->select_inputs) {
@@ -189,7 +196,7 @@ DataPtr Evaluator::cook(Instance& instance) {
   throw_if_interrupted();
 
   const Where where = graph_.where(node);
-  CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where);
+  CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where, options_.limits);
   const auto start = std::chrono::steady_clock::now();
   DataPtr data;
   try {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/hash.h"
+#include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/data.h"
 #include "houdini_like_graph/graph.h"
 
@@ -26,6 +27,7 @@ struct RunOptions {
   std::vector<std::string> outputs;   // --node; empty: every rop_* node
   std::optional<std::filesystem::path> cache_folder;
   bool every_node = false;            // plan every node, needed or not (`scatree check`)
+  Limits limits;
 };
 
 class Evaluator {

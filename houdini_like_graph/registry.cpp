@@ -155,6 +155,12 @@ NodeSpec& NodeSpec::variadic_input(std::string name, std::vector<DataKind> accep
   return *this;
 }
 
+NodeSpec& NodeSpec::optional_variadic_input(std::string name, std::vector<DataKind> accepts,
+                                            std::string doc_text) {
+  inputs.push_back({std::move(name), std::move(accepts), false, true, std::move(doc_text)});
+  return *this;
+}
+
 const ParamSpec* NodeSpec::find_param(const std::string& name) const {
   for (const ParamSpec& p : params) {
     if (p.name == name) return &p;

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,14 @@ struct InputSpec {
 };
 
 using CookFunction = std::function<DataPtr(CookContext&)>;
+
+// Thrown by a node's parameter check for a combination of values no single range expresses.
+struct ParamProblem : std::invalid_argument {
+  ParamProblem(std::string param_name, const std::string& message)
+      : std::invalid_argument(message), param(std::move(param_name)) {}
+  std::string param;
+};
+using CheckParams = std::function<void(const nlohmann::json& params)>;
 // Which of the connected inputs (flat indices) a node needs, given its resolved parameters; used
 // by `switch` so that only the chosen branch cooks. Throws a message string for bad selections.
 using SelectInputs = std::function<std::vector<std::size_t>(const nlohmann::json& params,
@@ -93,11 +102,14 @@ struct NodeSpec {
   bool disk_cache = true;   // false for pass-through nodes whose result is already cached upstream
   CookFunction cook;
   SelectInputs select_inputs;
+  CheckParams check_params;  // runs at planning time, before anything cooks
 
   NodeSpec(std::string type_name, std::string doc_text) : type(std::move(type_name)), doc(std::move(doc_text)) {}
   NodeSpec& input(std::string name, std::vector<DataKind> accepts, std::string doc_text);
   NodeSpec& optional_input(std::string name, std::vector<DataKind> accepts, std::string doc_text);
   NodeSpec& variadic_input(std::string name, std::vector<DataKind> accepts, std::string doc_text);
+  // Any number of connections, none required.
+  NodeSpec& optional_variadic_input(std::string name, std::vector<DataKind> accepts, std::string doc_text);
   NodeSpec& outputs(DataKind kind) { output = kind; return *this; }
   NodeSpec& outputs_like_input(int index) { output_like_input = index; return *this; }
   NodeSpec& param(ParamSpec spec) { params.push_back(std::move(spec)); return *this; }

@@ -7,9 +7,14 @@ namespace {
 
 NodeSpec declare_merge() {
   return NodeSpec("merge", "Combines its inputs, in order, into one result of the same kind.")
-      .variadic_input("inputs", {DataKind::kMesh}, "geometry to combine, all of one kind")
+      .variadic_input("inputs", {DataKind::kMesh, DataKind::kPoints}, "meshes, or point clouds (keeping every point's attributes)")
       .outputs_like_input(0)
       .cooks([](CookContext& c) -> DataPtr {
+        if (c.input(0)->kind() == DataKind::kPoints) {
+          io::PointCloud points;
+          for (std::size_t i = 0; i < c.input_count(); ++i) points.append(c.input_as<PointsData>(i).points());
+          return std::make_shared<PointsData>(std::move(points));
+        }
         std::vector<const io::Mesh*> meshes;
         for (std::size_t i = 0; i < c.input_count(); ++i) meshes.push_back(&c.input_as<MeshData>(i).mesh());
         return std::make_shared<MeshData>(io::merge_meshes(meshes));

@@ -2,18 +2,26 @@
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
 #include "io/mesh_files.h"
+#include "io/point_files.h"
 
 namespace scatree::graph {
 namespace {
 
 NodeSpec declare_rop_geometry() {
-  return NodeSpec("rop_geometry", "Writes its mesh to a file; the format follows the extension (.obj, .ply, .stl, .off).")
-      .input("input", {DataKind::kMesh}, "the mesh to write")
+  return NodeSpec("rop_geometry", "Writes its mesh to a file; the format follows the extension (.obj, .ply, .stl, .off). Points go to "
+                  "binary PLY, a vertex element with x y z and every per-point attribute.")
+      .input("input", {DataKind::kMesh, DataKind::kPoints}, "the mesh, or points (PLY only, with their attributes)")
       .outputs(DataKind::kNone)
       .param(param::output_file("path", "$OUT/$OS.obj", "file to write, usually with $F4 for sequences; relative to $HIP")
                  .with_extensions({".obj", ".ply", ".stl", ".off"}))
       .cooks([](CookContext& c) -> DataPtr {
         const auto path = c.path("path");
+        if (c.input(0)->kind() == DataKind::kPoints) {
+          if (path.extension() != ".ply") c.fail("points are written as .ply, with their attributes", "path");
+          io::write_point_ply(c.input_as<PointsData>(0).points(), path);
+          c.wrote(path);
+          return nullptr;
+        }
         io::write_mesh_file(c.input_as<MeshData>(0).mesh(), path);
         c.wrote(path);
         return nullptr;

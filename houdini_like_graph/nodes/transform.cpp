@@ -1,6 +1,9 @@
 // transform: translate, rotate and scale geometry about a pivot.
+#include <cmath>
+
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
+#include "volume/operations.h"
 
 namespace scatree::graph {
 namespace {
@@ -12,14 +15,31 @@ DataPtr transformed(const DataPtr& input, const Mat44d& matrix, const CookContex
       io::transform_mesh(mesh, matrix);
       return std::make_shared<MeshData>(std::move(mesh));
     }
+    case DataKind::kLevelSet:
+      return std::make_shared<LevelSetData>(
+          volume::transform_level_set(dynamic_cast<const LevelSetData&>(*input).level_set(), matrix));
+    case DataKind::kPoints: {
+      io::PointCloud points = dynamic_cast<const PointsData&>(*input).points();
+      // Distances scale with the transform's mean scale, so a scaled cloud grows the same tree, scaled.
+      const float scale = static_cast<float>(std::cbrt(std::fabs(matrix.determinant())));
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        Vec3d q;
+        matrix.multVecMatrix(Vec3d(points.positions[i]), q);
+        points.positions[i] = Vec3f(q);
+        points.influence_radius[i] *= scale;
+        points.kill_distance[i] *= scale;
+      }
+      return std::make_shared<PointsData>(std::move(points));
+    }
     default:
-      c.fail(std::string("cannot transform ") + data_kind_article(input->kind()) + " yet");
+      c.fail(std::string("cannot transform ") + data_kind_article(input->kind()));
   }
 }
 
 NodeSpec declare_transform() {
-  return NodeSpec("transform", "Scales, rotates (X, then Y, then Z) and then translates its input about a pivot.")
-      .input("input", {DataKind::kMesh}, "geometry to move")
+  return NodeSpec("transform", "Scales, rotates (X, then Y, then Z) and then translates its input about a pivot. Level sets are resampled "
+                "onto an axis-aligned grid; point radii scale with the mean scale.")
+      .input("input", {DataKind::kMesh, DataKind::kPoints, DataKind::kLevelSet}, "geometry to move")
       .outputs_like_input(0)
       .param(param::vec3("translate", {0, 0, 0}, "offset, applied last").at_least(-1e6).at_most(1e6).in("world units"))
       .param(param::vec3("rotate", {0, 0, 0}, "rotation about X, then Y, then Z").at_least(-3600).at_most(3600).in("degrees"))

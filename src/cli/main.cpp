@@ -16,6 +16,7 @@
 #include "houdini_like_graph/catalogue.h"
 #include "houdini_like_graph/evaluator.h"
 #include "houdini_like_graph/graph.h"
+#include "houdini_like_graph/suggest.h"
 
 namespace fs = std::filesystem;
 using namespace scatree;
@@ -84,6 +85,10 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
+  graph::Limits limits;
+  run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, over its bounding box (default 2e9, for 24 GB)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--max-points", limits.max_points, "point budget per cloud (default 1e8)")->check(CLI::PositiveNumber);
   run->add_flag("--quiet,-q", quiet, "print nothing but errors");
 
   GraphOptions check_options;
@@ -116,7 +121,10 @@ int main(int argc, char** argv) {
     if (*nodes) {
       if (!node_type.empty()) {
         const graph::NodeSpec* spec = graph::Registry::instance().find(node_type);
-        if (!spec) throw GraphError("unknown node type '" + node_type + "'");
+        if (!spec) {
+          throw GraphError("unknown node type '" + node_type + "'" +
+                           graph::did_you_mean(node_type, graph::Registry::instance().names()));
+        }
         std::cout << (json_output ? graph::spec_json(*spec).dump(2) + "\n" : graph::spec_text(*spec));
       } else if (json_output) {
         std::cout << graph::catalogue_json().dump(2) << "\n";
@@ -149,6 +157,7 @@ int main(int argc, char** argv) {
     graph::RunOptions options;
     options.frames = parse_frames(frame, frame_range);
     options.outputs = node_names;
+    options.limits = limits;
     if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
     evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
     evaluator->plan();

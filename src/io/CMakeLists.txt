@@ -1,5 +1,7 @@
 add_library(scatree_io STATIC
   mesh.cpp
   mesh_files.cpp
+  point_files.cpp
+  points.cpp
 )
 target_link_libraries(scatree_io PUBLIC scatree_core PRIVATE CGAL::CGAL)

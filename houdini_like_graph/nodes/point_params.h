@@ -1,0 +1,32 @@
+// The per-cloud settings every attraction point carries, shared by the nodes that make points.
+#pragma once
+
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/registry.h"
+#include "sampling/scatter.h"
+
+namespace scatree::graph {
+
+inline NodeSpec& cloud_params(NodeSpec& spec, const char* what) {
+  const std::string prefix = what;
+  return spec
+      .param(param::number("influence_radius", 0.4, prefix + "influence radius d_i: a point attracts tree nodes this close")
+                 .above(0).at_most(1e6).in("world units"))
+      .param(param::number("kill_distance", 0.06, prefix + "kill distance d_k: a node this close removes the point")
+                 .above(0).at_most(1e6).in("world units"))
+      .param(param::number("weight", 1.0, prefix + "weight w(s) in the growth direction; negative repels").at_least(-100).at_most(100))
+      .param(param::number("leaf_chance", 0.0, prefix + "chance that the node killing the point grows leaves").at_least(0).at_most(1))
+      .param(param::integer("cloud", 0, prefix + "cloud id, kept through merges").at_least(0).at_most(1000000));
+}
+
+inline sampling::CloudSettings cloud_settings(const CookContext& c) {
+  sampling::CloudSettings s;
+  s.influence_radius = static_cast<float>(c.number("influence_radius"));
+  s.kill_distance = static_cast<float>(c.number("kill_distance"));
+  s.weight = static_cast<float>(c.number("weight"));
+  s.leaf_chance = static_cast<float>(c.number("leaf_chance"));
+  s.cloud = static_cast<std::int32_t>(c.integer("cloud"));
+  return s;
+}
+
+}  // namespace scatree::graph

@@ -1,0 +1,103 @@
+#include "io/points.h"
+
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <ostream>
+
+#include "core/error.h"
+
+namespace scatree::io {
+namespace {
+
+constexpr char kMagic[8] = {'S', 'C', 'T', 'P', 'N', 'T', 'S', '1'};
+
+template <class T>
+void put_array(std::ostream& out, const std::vector<T>& values) {
+  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(T)));
+}
+
+template <class T>
+void get_array(std::istream& in, std::vector<T>& values, std::size_t n) {
+  values.resize(n);
+  in.read(reinterpret_cast<char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  if (!in) throw RuntimeError("truncated point data");
+}
+
+}  // namespace
+
+void PointCloud::reserve(std::size_t n) {
+  positions.reserve(n);
+  influence_radius.reserve(n);
+  kill_distance.reserve(n);
+  weight.reserve(n);
+  leaf_chance.reserve(n);
+  cloud.reserve(n);
+}
+
+void PointCloud::push_back(const Vec3f& p, float influence, float kill, float w, float leaf, std::int32_t cloud_id) {
+  positions.push_back(p);
+  influence_radius.push_back(influence);
+  kill_distance.push_back(kill);
+  weight.push_back(w);
+  leaf_chance.push_back(leaf);
+  cloud.push_back(cloud_id);
+}
+
+void PointCloud::append(const PointCloud& other) {
+  positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+  influence_radius.insert(influence_radius.end(), other.influence_radius.begin(), other.influence_radius.end());
+  kill_distance.insert(kill_distance.end(), other.kill_distance.begin(), other.kill_distance.end());
+  weight.insert(weight.end(), other.weight.begin(), other.weight.end());
+  leaf_chance.insert(leaf_chance.end(), other.leaf_chance.begin(), other.leaf_chance.end());
+  cloud.insert(cloud.end(), other.cloud.begin(), other.cloud.end());
+}
+
+void PointCloud::validate() const {
+  const std::size_t n = positions.size();
+  if (influence_radius.size() != n || kill_distance.size() != n || weight.size() != n || leaf_chance.size() != n ||
+      cloud.size() != n) {
+    throw RuntimeError("point attributes do not match the number of points");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3f& p = positions[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      throw RuntimeError("point " + std::to_string(i) + " has a non-finite coordinate (NaN or infinity)");
+    }
+    if (!std::isfinite(influence_radius[i]) || !std::isfinite(kill_distance[i]) || !std::isfinite(weight[i]) ||
+        !std::isfinite(leaf_chance[i])) {
+      throw RuntimeError("point " + std::to_string(i) + " has a non-finite attribute");
+    }
+  }
+}
+
+void write_points_binary(const PointCloud& points, std::ostream& out) {
+  out.write(kMagic, sizeof(kMagic));
+  const std::uint64_t n = points.size();
+  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  put_array(out, points.positions);
+  put_array(out, points.influence_radius);
+  put_array(out, points.kill_distance);
+  put_array(out, points.weight);
+  put_array(out, points.leaf_chance);
+  put_array(out, points.cloud);
+}
+
+PointCloud read_points_binary(std::istream& in) {
+  char magic[sizeof(kMagic)];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not point data");
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  if (!in) throw RuntimeError("truncated point data");
+  PointCloud points;
+  get_array(in, points.positions, n);
+  get_array(in, points.influence_radius, n);
+  get_array(in, points.kill_distance, n);
+  get_array(in, points.weight, n);
+  get_array(in, points.leaf_chance, n);
+  get_array(in, points.cloud, n);
+  return points;
+}
+
+}  // namespace scatree::io

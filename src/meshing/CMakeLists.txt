@@ -1,0 +1,5 @@
+# Mesh clean-up, validation, decimation, UVs (CGAL).
+add_library(scatree_meshing STATIC
+  soup_repair.cpp
+)
+target_link_libraries(scatree_meshing PUBLIC scatree_io PRIVATE CGAL::CGAL)

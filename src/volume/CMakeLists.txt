@@ -1,0 +1,11 @@
+# Level sets (OpenVDB). Only the .cpp files here and in src/sampling include OpenVDB; Embree is
+# confined to winding_vote.cpp.
+add_library(scatree_volume STATIC
+  level_set.cpp
+  mesh_to_volume.cpp
+  operations.cpp
+  primitives.cpp
+  vdb_file.cpp
+  winding_vote.cpp
+)
+target_link_libraries(scatree_volume PUBLIC scatree_core scatree_io PRIVATE OpenVDB::openvdb TBB::tbb embree)
