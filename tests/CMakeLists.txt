@@ -25,3 +25,6 @@ scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_
 target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 
 scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp)
+
+scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp)
+target_link_libraries(test_volume PRIVATE scatree_volume scatree_sampling scatree_meshing TBB::tbb)

@@ -13,6 +13,11 @@ RandomStream::RandomStream(std::uint64_t seed, std::string_view name) {
   state_ = hash64(key);
 }
 
+RandomStream RandomStream::substream(std::uint64_t seed, std::uint64_t index) {
+  const std::uint64_t key[2] = {seed, index};
+  return RandomStream(hash64(std::string_view(reinterpret_cast<const char*>(key), sizeof(key))));
+}
+
 std::uint64_t RandomStream::next_u64() {
   std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;

@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include "core/atomic_file.h"
@@ -43,6 +45,25 @@ bool read_soup(MeshFormat format, const std::string& path, std::vector<Point>& p
   return false;
 }
 
+// CGAL's text readers stop at "nan" or "inf" without saying why; this finds the line, so the
+// error can.
+std::optional<int> first_non_finite_line(const fs::path& path, bool obj) {
+  std::ifstream in(path);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream words(line);
+    std::string word;
+    if (obj && !(words >> word && word == "v")) continue;
+    while (words >> word) {
+      if (word[0] == '#') break;
+      std::string lower = word;
+      std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (lower.find("nan") != std::string::npos || lower.find("inf") != std::string::npos) return number;
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<MeshFormat> mesh_format_for(const fs::path& path) {
@@ -71,6 +92,12 @@ Mesh read_mesh_file(const fs::path& path) {
   std::vector<Polygon> polygons;
   if (!read_soup(*format, path.string(), points, polygons)) {
     if (fs::file_size(path, ec) == 0) throw MeshError(path.string() + ": empty mesh: the file is empty");
+    if (*format == MeshFormat::kObj || *format == MeshFormat::kOff) {
+      if (const auto line = first_non_finite_line(path, *format == MeshFormat::kObj)) {
+        throw MeshError(path.string() + ":" + std::to_string(*line) +
+                        ": a vertex has a non-finite coordinate (NaN or infinity)");
+      }
+    }
     throw MeshError(path.string() + ": not a readable " + std::string(format_name(*format)) +
                     " file (a malformed line, a non-numeric coordinate, a face index out of "
                     "range, or no faces)");

@@ -61,7 +61,7 @@ constexpr std::size_t kChunk = 4096;
 // Candidates of chunk `c`, from a stream of their own, already tested against the region.
 void draw_chunk(const openvdb::FloatGrid& grid, const Region& region, const ScatterSettings& settings,
                 std::uint64_t seed, std::uint64_t c, std::vector<Vec3f>& out) {
-  RandomStream random(seed ^ (0x9e3779b97f4a7c15ULL * (c + 1)));
+  RandomStream random = RandomStream::substream(seed, c);
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
       grid.getConstAccessor(), grid.transform());
   const double total = region.cumulative.back();
@@ -160,8 +160,6 @@ io::PointCloud scatter(const volume::LevelSet& level_set, const ScatterSettings&
   // Chunks are drawn in parallel batches and consumed in order, so the points are the same with
   // any number of threads. Spacing rejections give up after many candidates in a row fail.
   std::uint64_t next_chunk = 0;
-  std::uint64_t rejected_in_a_row = 0;
-  const std::uint64_t give_up = 200 * kChunk;
   std::vector<std::vector<Vec3f>> batch(64);
   std::uint64_t empty_batches = 0;
   while (kept.size() < count) {
@@ -175,20 +173,21 @@ io::PointCloud scatter(const volume::LevelSet& level_set, const ScatterSettings&
     });
     next_chunk += chunks;
     bool any = false;
+    std::size_t candidates = 0;
+    const std::size_t kept_before = kept.size();
     for (std::size_t i = 0; i < chunks && kept.size() < count; ++i) {
       for (const Vec3f& p : batch[i]) {
         any = true;
-        if (settings.min_spacing > 0 && !spacing.try_add(p)) {
-          if (++rejected_in_a_row > give_up) {
-            throw RuntimeError("min_spacing " + format_number(settings.min_spacing) + " leaves room for about " +
-                               std::to_string(kept.size()) + " points, not " + std::to_string(count));
-          }
-          continue;
-        }
-        rejected_in_a_row = 0;
+        ++candidates;
+        if (settings.min_spacing > 0 && !spacing.try_add(p)) continue;
         kept.push_back(p);
         if (kept.size() == count) break;
       }
+    }
+    // Dart throwing saturates: once a whole batch places almost nothing, the count cannot fit.
+    if (settings.min_spacing > 0 && kept.size() < count && (kept.size() - kept_before) * 4000 < candidates) {
+      throw RuntimeError("min_spacing " + format_number(settings.min_spacing) + " leaves room for about " +
+                         std::to_string(kept.size()) + " points, not " + std::to_string(count));
     }
     empty_batches = any ? 0 : empty_batches + 1;
     if (empty_batches > 8) throw RuntimeError("the level set's inside is too thin to scatter points in");

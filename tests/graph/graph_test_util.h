@@ -9,6 +9,15 @@
 
 namespace scatree::test {
 
+inline graph::RunOptions run_options(std::vector<int> frames, std::vector<std::string> outputs,
+                                     std::optional<std::filesystem::path> cache = {}) {
+  graph::RunOptions options;
+  options.frames = std::move(frames);
+  options.outputs = std::move(outputs);
+  options.cache_folder = std::move(cache);
+  return options;
+}
+
 inline const char* kTriangleObj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
 class GraphTest : public ScratchTest {

@@ -70,7 +70,7 @@ TEST_F(GraphTest, TheDiskCacheHitsOnASecondRunAndMissesAfterAChange) {
     graph::Graph g = graph::parse_graph_text(kTurntable, "g.json", dir_);
     for (const auto& s : sets) graph::apply_set(g, s);
     graph::check_graph(g);
-    graph::Evaluator evaluator(g, {{}, {}, cache});
+    graph::Evaluator evaluator(g, test::run_options({}, {}, cache));
     return evaluator.run();
   };
   auto cache_of = [](const json& report, const std::string& name) {
@@ -136,7 +136,7 @@ TEST_F(GraphTest, SetAndVarTakeEffect) {
   graph::apply_var(g, "LIFT=5");
   graph::apply_set(g, "crown.scale=3");
   graph::check_graph(g);
-  graph::Evaluator evaluator(g, {{}, {"moved"}, {}});
+  graph::Evaluator evaluator(g, test::run_options({}, {"moved"}));
   evaluator.run();
   const io::Mesh& mesh = mesh_of(evaluator.result_of("moved", 1));
   EXPECT_FLOAT_EQ(mesh.positions[1].x, 3.0f);
@@ -148,7 +148,7 @@ TEST_F(GraphTest, FramePaddingAndPlainFrameInPaths) {
       "    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}},\n"
       "    \"a\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"], \"params\": {\"path\": \"out/a.$F4.obj\"}},\n"
       "    \"b\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"], \"params\": {\"path\": \"out/b_${F}_$F6.ply\"}}"));
-  graph::Evaluator evaluator(g, {{9, 10, 11}, {}, {}});
+  graph::Evaluator evaluator(g, test::run_options({9, 10, 11}, {}));
   evaluator.run();
   for (const char* name : {"a.0009.obj", "a.0010.obj", "a.0011.obj", "b_9_000009.ply", "b_11_000011.ply"}) {
     EXPECT_TRUE(fs::exists(dir_ / "out" / name)) << name;
@@ -161,7 +161,7 @@ TEST_F(GraphTest, ChReadsAnotherNodesParameterAtTheSameFrame) {
       "    \"moved\": {\"type\": \"transform\", \"inputs\": [\"crown\"],\n"
       "               \"params\": {\"translate\": [{\"expr\": \"ch(\\\"crown/scale\\\") * 10\"}, {\"expr\": \"ch(\\\"pivot.z\\\") + 1\"}, 0],\n"
       "                          \"pivot\": [0, 0, 4]}}"));
-  graph::Evaluator evaluator(g, {{3}, {"moved"}, {}});
+  graph::Evaluator evaluator(g, test::run_options({3}, {"moved"}));
   evaluator.run();
   const io::Mesh& mesh = mesh_of(evaluator.result_of("moved", 3));
   // Scaled by 3 at frame 3, then moved by (30, 5, 0).
@@ -176,11 +176,11 @@ TEST_F(GraphTest, SwitchCooksOnlyTheChosenInput) {
       "    \"broken\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"missing.obj\"}},\n"
       "    \"pick\": {\"type\": \"switch\", \"inputs\": [\"good\", \"broken\"], \"params\": {\"index\": {\"expr\": \"$F - 1\"}}},\n"
       "    \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"pick\"], \"params\": {\"path\": \"out/$F.obj\"}}"));
-  graph::Evaluator frame1(g, {{1}, {}, {}});
+  graph::Evaluator frame1(g, test::run_options({1}, {}));
   const auto counts = cook_counts(frame1.run());
   EXPECT_EQ(counts.count("broken"), 0u);
   EXPECT_EQ(counts.at("good"), 1);
-  graph::Evaluator frame2(g, {{2}, {}, {}});
+  graph::Evaluator frame2(g, test::run_options({2}, {}));
   try {
     frame2.plan();
     FAIL();
@@ -196,7 +196,7 @@ TEST_F(GraphTest, MergeAndNullKeepEveryFace) {
       "    \"b\": {\"type\": \"transform\", \"inputs\": [\"a\"], \"params\": {\"translate\": [4, 0, 0]}},\n"
       "    \"both\": {\"type\": \"merge\", \"inputs\": [\"a\", \"b\", \"a\"]},\n"
       "    \"end\": {\"type\": \"null\", \"inputs\": [\"both\"]}"));
-  graph::Evaluator evaluator(g, {{}, {"end"}, {}});
+  graph::Evaluator evaluator(g, test::run_options({}, {"end"}));
   evaluator.run();
   const io::Mesh& mesh = mesh_of(evaluator.result_of("end", 1));
   ASSERT_EQ(mesh.triangles.size(), 3u);
@@ -209,7 +209,7 @@ TEST_F(GraphTest, SameGraphSameBytes) {
     graph::Graph g = parse(kTurntable);
     graph::apply_set(g, "frames.path=\"" + path + "\"");
     graph::check_graph(g);
-    graph::Evaluator evaluator(g, {{2}, {}, {}});
+    graph::Evaluator evaluator(g, test::run_options({2}, {}));
     evaluator.run();
   };
   run("one/x.ply");

@@ -92,7 +92,7 @@ TEST_F(GraphTest, ValueOutOfRangeNamesTheBrokenBound) {
 
 TEST_F(GraphTest, MissingOrWrongInputs) {
   EXPECT_EQ(error_of(graph_with("    \"out\": {\"type\": \"rop_geometry\"}")),
-            "g.json:4: node 'out' (rop_geometry): missing input 'input' (a mesh)");
+            "g.json:4: node 'out' (rop_geometry): missing input 'input' (a mesh or points)");
   EXPECT_EQ(error_of(graph_with("    \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"crwn\"]}")),
             "g.json:4: node 'out' (rop_geometry): input 'input': no node named 'crwn'");
   EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}},\n"
@@ -102,7 +102,8 @@ TEST_F(GraphTest, MissingOrWrongInputs) {
                                 "    \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"]},\n"
                                 "    \"moved\": {\"type\": \"transform\",\n"
                                 "                \"inputs\": {\"input\": \"out\"}}")),
-            "g.json:7: node 'moved' (transform): input 'input' expects a mesh, but 'out' (rop_geometry) gives nothing");
+            "g.json:7: node 'moved' (transform): input 'input' expects a mesh, points or a level set, but 'out' "
+            "(rop_geometry) gives nothing");
   EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}},\n"
                                 "    \"moved\": {\"type\": \"transform\", \"inputs\": {\"geometry\": \"crown\"}}")),
             "g.json:5: node 'moved' (transform): unknown input 'geometry'");
@@ -147,7 +148,7 @@ TEST_F(GraphTest, OverridesFromTheCommandLine) {
                                            "g.json", dir_);
   graph::apply_set(g, "crown.scale=-2");
   graph::check_graph(g);
-  graph::Evaluator evaluator(g, {{}, {"crown"}, {}});
+  graph::Evaluator evaluator(g, test::run_options({}, {"crown"}));
   try {
     evaluator.plan();
     FAIL();
@@ -163,7 +164,7 @@ TEST_F(GraphTest, OverridesFromTheCommandLine) {
 TEST_F(GraphTest, NoOutputsIsAnError) {
   EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}}"), {}),
             "g.json: the graph has no output (rop_*) nodes; name the nodes to cook with --node");
-  EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}}"), {{}, {"crwn"}, {}}),
+  EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}}"), test::run_options({}, {"crwn"})),
             "command line (--node crwn): no node named 'crwn' (did you mean 'crown'?)");
 }
 
