@@ -24,7 +24,14 @@ target_link_libraries(test_io PRIVATE scatree_io)
 scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_registry.cpp $<TARGET_OBJECTS:scatree_nodes>)
 target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 
-scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp)
+scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp)
+target_link_libraries(test_cli PRIVATE OpenVDB::openvdb)
 
 scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp)
 target_link_libraries(test_volume PRIVATE scatree_volume scatree_sampling scatree_meshing TBB::tbb)
+
+# Benchmarks: built with the tests, run by tools/bench (never by ctest).
+find_package(benchmark REQUIRED)
+add_executable(bench_volume bench/bench_volume.cpp)
+target_link_libraries(bench_volume PRIVATE scatree_volume scatree_sampling scatree_meshing benchmark::benchmark)
+set_target_properties(bench_volume PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

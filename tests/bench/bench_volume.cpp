@@ -1,0 +1,89 @@
+// Attraction-volume workloads (issue 3): a 200k-triangle noisy torus knot to a level set about
+// 256 voxels across, then 1M points scattered in it. Run through tools/bench.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "meshing/soup_repair.h"
+#include "sampling/scatter.h"
+#include "volume/mesh_to_volume.h"
+
+using namespace scatree;
+
+namespace {
+
+// A (2,3) torus knot swept by a tube, 1000 x 100 quads (200k triangles), with a deterministic
+// bumpy displacement so that nothing lines up with the grid.
+io::Mesh torus_knot() {
+  const int along = 1000, around = 100;
+  const double tube = 0.45;
+  auto curve = [](double t) {
+    const double r = 2 + std::cos(3 * t);
+    return Vec3d(r * std::cos(2 * t), std::sin(3 * t), r * std::sin(2 * t));
+  };
+  io::Mesh mesh;
+  for (int i = 0; i < along; ++i) {
+    const double t = 2 * M_PI * i / along;
+    const Vec3d c = curve(t);
+    const Vec3d tangent = (curve(t + 1e-4) - curve(t - 1e-4)).normalized();
+    Vec3d normal = (tangent % Vec3d(0, 1, 0)).normalized();
+    const Vec3d binormal = (tangent % normal).normalized();
+    normal = (binormal % tangent).normalized();
+    for (int j = 0; j < around; ++j) {
+      const double a = 2 * M_PI * j / around;
+      const double bump = 1 + 0.08 * std::sin(7 * a + 13 * t) * std::cos(5 * a - 11 * t);
+      const Vec3d p = c + (normal * std::cos(a) + binormal * std::sin(a)) * (tube * bump);
+      mesh.positions.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z));
+    }
+  }
+  auto at = [&](int i, int j) { return static_cast<std::uint32_t>(((i + along) % along) * around + (j + around) % around); };
+  for (int i = 0; i < along; ++i) {
+    for (int j = 0; j < around; ++j) {
+      mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i, j + 1)});
+      mesh.triangles.push_back({at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  }
+  return mesh;
+}
+
+const io::Mesh& knot() {
+  static const io::Mesh mesh = torus_knot();
+  return mesh;
+}
+
+volume::MeshToVolumeSettings settings() {
+  volume::MeshToVolumeSettings s;
+  s.grid.voxel_size = 6.9 / 256;  // the knot is about 6.9 units across
+  s.grid.half_width = 3;
+  return s;
+}
+
+const volume::LevelSet& knot_level_set() {
+  static const volume::LevelSet level_set = volume::mesh_to_level_set(knot(), settings());
+  return level_set;
+}
+
+void BM_Voxelize200kTriangles(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(volume::mesh_to_level_set(knot(), settings()));
+  state.counters["triangles"] = static_cast<double>(knot().triangles.size());
+  state.counters["active_voxels"] = static_cast<double>(knot_level_set().active_voxels());
+}
+
+void BM_RepairSoup200kTriangles(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(meshing::repair_soup(knot()));
+}
+
+void BM_Scatter1MPoints(benchmark::State& state) {
+  sampling::ScatterSettings s;
+  s.count = 1'000'000;
+  const volume::LevelSet& level_set = knot_level_set();
+  for (auto _ : state) benchmark::DoNotOptimize(sampling::scatter(level_set, s, 7));
+  state.counters["points"] = 1e6;
+}
+
+}  // namespace
+
+BENCHMARK(BM_Voxelize200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RepairSoup200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Scatter1MPoints)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_MAIN();
