@@ -39,6 +39,8 @@ add_subdirectory(src/io)
 add_subdirectory(src/volume)
 add_subdirectory(src/meshing)
 add_subdirectory(src/sampling)
+add_subdirectory(src/skeleton)
+add_subdirectory(src/sca)
 add_subdirectory(houdini_like_graph)
 add_subdirectory(src/cli)
 

@@ -1,0 +1,5 @@
+# The skeleton type, smoothing, pruning (pipe radii and leaves placement come later).
+add_library(scatree_skeleton STATIC
+  skeleton.cpp
+)
+target_link_libraries(scatree_skeleton PUBLIC scatree_core)

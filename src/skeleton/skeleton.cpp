@@ -1,0 +1,174 @@
+#include "skeleton/skeleton.h"
+
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <ostream>
+#include <string>
+
+#include "core/error.h"
+
+namespace scatree::skeleton {
+namespace {
+
+constexpr char kMagic[8] = {'S', 'C', 'T', 'S', 'K', 'E', 'L', '1'};
+
+template <class T>
+void put(std::ostream& out, const std::vector<T>& values) {
+  const std::uint64_t n = values.size();
+  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+
+template <class T>
+void get(std::istream& in, std::vector<T>& values) {
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  if (!in || n > (1ULL << 34)) throw RuntimeError("damaged skeleton data");
+  values.resize(n);
+  in.read(reinterpret_cast<char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  if (!in) throw RuntimeError("truncated skeleton data");
+}
+
+}  // namespace
+
+std::int32_t Skeleton::add_node(const Vec3d& position, std::int32_t parent_index, bool is_trunk, std::int32_t tree_id,
+                                std::int32_t iteration) {
+  positions.push_back(position);
+  parent.push_back(parent_index);
+  depth.push_back(parent_index < 0 ? 0 : depth[static_cast<std::size_t>(parent_index)] + 1);
+  trunk.push_back(is_trunk ? 1 : 0);
+  tree.push_back(tree_id);
+  born.push_back(iteration);
+  radius.push_back(0.0f);
+  return static_cast<std::int32_t>(positions.size() - 1);
+}
+
+void Skeleton::validate() const {
+  const std::size_t n = positions.size();
+  if (parent.size() != n || depth.size() != n || trunk.size() != n || tree.size() != n || born.size() != n ||
+      radius.size() != n) {
+    throw RuntimeError("skeleton arrays do not match the number of nodes");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (parent[i] >= static_cast<std::int32_t>(i)) throw RuntimeError("skeleton node " + std::to_string(i) + " comes before its parent");
+    const Vec3d& p = positions[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(radius[i])) {
+      throw RuntimeError("skeleton node " + std::to_string(i) + " has a non-finite value");
+    }
+  }
+  for (const LeafSpot& leaf : leaves) {
+    if (leaf.node < 0 || static_cast<std::size_t>(leaf.node) >= n) throw RuntimeError("a leaf refers to a missing node");
+  }
+}
+
+std::vector<std::vector<std::int32_t>> Skeleton::children() const {
+  std::vector<std::vector<std::int32_t>> out(positions.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) {
+    if (parent[i] >= 0) out[static_cast<std::size_t>(parent[i])].push_back(static_cast<std::int32_t>(i));
+  }
+  return out;
+}
+
+void write_skeleton_binary(const Skeleton& s, std::ostream& out) {
+  out.write(kMagic, sizeof(kMagic));
+  put(out, s.positions);
+  put(out, s.parent);
+  put(out, s.depth);
+  put(out, s.trunk);
+  put(out, s.tree);
+  put(out, s.born);
+  put(out, s.radius);
+  put(out, s.leaves);
+  const std::int32_t counts[2] = {s.iterations, s.trees};
+  out.write(reinterpret_cast<const char*>(counts), sizeof(counts));
+}
+
+Skeleton read_skeleton_binary(std::istream& in) {
+  char magic[sizeof(kMagic)];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not skeleton data");
+  Skeleton s;
+  get(in, s.positions);
+  get(in, s.parent);
+  get(in, s.depth);
+  get(in, s.trunk);
+  get(in, s.tree);
+  get(in, s.born);
+  get(in, s.radius);
+  get(in, s.leaves);
+  std::int32_t counts[2];
+  in.read(reinterpret_cast<char*>(counts), sizeof(counts));
+  if (!in) throw RuntimeError("truncated skeleton data");
+  s.iterations = counts[0];
+  s.trees = counts[1];
+  s.validate();
+  return s;
+}
+
+Skeleton smooth(const Skeleton& input, int iterations, double strength) {
+  Skeleton out = input;
+  const auto children = input.children();
+  std::vector<Vec3d> next = out.positions;
+  for (int it = 0; it < iterations; ++it) {
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (out.parent[i] < 0 || children[i].empty()) continue;  // roots and tips stay
+      Vec3d sum = out.positions[static_cast<std::size_t>(out.parent[i])];
+      for (std::int32_t c : children[i]) sum += out.positions[static_cast<std::size_t>(c)];
+      const Vec3d mean = sum / static_cast<double>(children[i].size() + 1);
+      next[i] = out.positions[i] + (mean - out.positions[i]) * strength;
+    }
+    out.positions.swap(next);
+    next = out.positions;
+  }
+  for (LeafSpot& leaf : out.leaves) leaf.position = Vec3f(out.positions[static_cast<std::size_t>(leaf.node)]);
+  return out;
+}
+
+Skeleton prune(const Skeleton& input, double min_length, int passes) {
+  Skeleton current = input;
+  for (int pass = 0; pass < passes; ++pass) {
+    const auto children = current.children();
+    std::vector<char> removed(current.size(), 0);
+    bool any = false;
+    for (std::size_t tip = 0; tip < current.size(); ++tip) {
+      if (!children[tip].empty() || current.parent[tip] < 0) continue;
+      // Walk down to the branching node (or root) the twig hangs from.
+      double length = 0.0;
+      std::vector<std::size_t> twig;
+      std::size_t node = tip;
+      while (true) {
+        const std::int32_t up = current.parent[node];
+        twig.push_back(node);
+        length += (current.positions[node] - current.positions[static_cast<std::size_t>(up)]).length();
+        if (current.parent[static_cast<std::size_t>(up)] < 0 || children[static_cast<std::size_t>(up)].size() > 1) break;
+        node = static_cast<std::size_t>(up);
+      }
+      if (length < min_length) {
+        for (std::size_t t : twig) removed[t] = 1;
+        any = true;
+      }
+    }
+    if (!any) break;
+    Skeleton next;
+    next.iterations = current.iterations;
+    next.trees = current.trees;
+    std::vector<std::int32_t> remap(current.size(), -1);
+    for (std::size_t i = 0; i < current.size(); ++i) {
+      if (removed[i]) continue;
+      const std::int32_t p = current.parent[i] < 0 ? -1 : remap[static_cast<std::size_t>(current.parent[i])];
+      remap[i] = next.add_node(current.positions[i], p, current.trunk[i] != 0, current.tree[i], current.born[i]);
+      next.radius.back() = current.radius[i];
+    }
+    for (const LeafSpot& leaf : current.leaves) {
+      if (remap[static_cast<std::size_t>(leaf.node)] < 0) continue;
+      LeafSpot moved = leaf;
+      moved.node = remap[static_cast<std::size_t>(leaf.node)];
+      next.leaves.push_back(moved);
+    }
+    current = std::move(next);
+  }
+  return current;
+}
+
+}  // namespace scatree::skeleton

@@ -1,0 +1,55 @@
+// A branch skeleton: nodes with parents (a forest), and leaf spots along it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <vector>
+
+#include "core/math.h"
+
+namespace scatree::skeleton {
+
+struct LeafSpot {
+  std::int32_t node = 0;                  // the node it grows from
+  Vec3f position{0.0f};                   // world units
+  std::array<float, 4> orientation{0, 0, 0, 1};  // unit quaternion (x, y, z, w)
+  float scale = 1.0f;
+  std::int32_t type = 0;                  // which leaf shape, 0 .. leaf types - 1
+};
+
+struct Skeleton {
+  std::vector<Vec3d> positions;           // world units
+  std::vector<std::int32_t> parent;       // -1 at a root; parents come before their children
+  std::vector<std::int32_t> depth;        // segments from the root
+  std::vector<std::uint8_t> trunk;        // grown while the trunk rule was on
+  std::vector<std::int32_t> tree;         // which root the node descends from
+  std::vector<std::int32_t> born;         // iteration that added it (0 for roots)
+  std::vector<float> radius;              // world units; 0 until pipe_radii
+  std::vector<LeafSpot> leaves;
+  std::int32_t iterations = 0;
+  std::int32_t trees = 0;
+
+  std::size_t size() const { return positions.size(); }
+  // Appends a node; returns its index.
+  std::int32_t add_node(const Vec3d& position, std::int32_t parent_index, bool is_trunk, std::int32_t tree_id,
+                        std::int32_t iteration);
+  // Throws RuntimeError if arrays disagree, a parent does not precede its child, or a value is not finite.
+  void validate() const;
+  // Children of every node, in ascending order.
+  std::vector<std::vector<std::int32_t>> children() const;
+};
+
+void write_skeleton_binary(const Skeleton& skeleton, std::ostream& out);
+Skeleton read_skeleton_binary(std::istream& in);
+
+// Laplacian smoothing that removes the zig-zag of growth at the segment scale: each node moves
+// `strength` of the way to the mean of its neighbours (parent and children), all nodes at once,
+// `iterations` times. Roots and tips stay where they are.
+Skeleton smooth(const Skeleton& input, int iterations, double strength);
+
+// Removes every twig (the nodes from a tip back to, not including, the nearest branching node or
+// root) shorter than `min_length` world units, with the leaves on it; repeated `passes` times.
+Skeleton prune(const Skeleton& input, double min_length, int passes);
+
+}  // namespace scatree::skeleton
