@@ -11,7 +11,7 @@ add_library(scatree_graph STATIC
   suggest.cpp
 )
 target_include_directories(scatree_graph PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io scatree_volume nlohmann_json::nlohmann_json PRIVATE PkgConfig::MUPARSER)
+target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io scatree_volume scatree_skeleton nlohmann_json::nlohmann_json PRIVATE PkgConfig::MUPARSER)
 
 # One file per node type. An object library, so every registration line is linked in.
 add_library(scatree_nodes OBJECT
@@ -22,8 +22,12 @@ add_library(scatree_nodes OBJECT
   nodes/merge.cpp
   nodes/null.cpp
   nodes/rop_geometry.cpp
+  nodes/rop_skeleton.cpp
   nodes/rop_vdb.cpp
+  nodes/sca_grow.cpp
   nodes/scatter.cpp
+  nodes/skeleton_prune.cpp
+  nodes/skeleton_smooth.cpp
   nodes/sphere.cpp
   nodes/switch.cpp
   nodes/torus.cpp
@@ -33,4 +37,4 @@ add_library(scatree_nodes OBJECT
   nodes/vdb_reshape.cpp
   nodes/vdb_smooth_sdf.cpp
 )
-target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing)
+target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing scatree_sca scatree_skeleton)

@@ -12,6 +12,7 @@
 
 #include "io/mesh.h"
 #include "io/points.h"
+#include "skeleton/skeleton.h"
 #include "volume/level_set.h"
 
 namespace scatree::graph {
@@ -72,6 +73,20 @@ class PointsData : public Data {
 
  private:
   io::PointCloud points_;
+};
+
+class SkeletonData : public Data {
+ public:
+  explicit SkeletonData(skeleton::Skeleton skeleton, nlohmann::json details = nlohmann::json::object())
+      : skeleton_(std::move(skeleton)), details_(std::move(details)) {}
+  const skeleton::Skeleton& skeleton() const { return skeleton_; }
+  DataKind kind() const override { return DataKind::kSkeleton; }
+  nlohmann::json summary() const override;
+  void save(std::ostream& out) const override;
+
+ private:
+  skeleton::Skeleton skeleton_;
+  nlohmann::json details_;
 };
 
 // The result of an output node: the files it wrote.

@@ -1,4 +1,6 @@
 // transform: translate, rotate and scale geometry about a pivot.
+#include <Imath/ImathMatrixAlgo.h>
+
 #include <cmath>
 
 #include "houdini_like_graph/cook_context.h"
@@ -31,6 +33,27 @@ DataPtr transformed(const DataPtr& input, const Mat44d& matrix, const CookContex
       }
       return std::make_shared<PointsData>(std::move(points));
     }
+    case DataKind::kSkeleton: {
+      skeleton::Skeleton tree = dynamic_cast<const SkeletonData&>(*input).skeleton();
+      const float scale = static_cast<float>(std::cbrt(std::fabs(matrix.determinant())));
+      for (std::size_t i = 0; i < tree.size(); ++i) {
+        Vec3d q;
+        matrix.multVecMatrix(tree.positions[i], q);
+        tree.positions[i] = q;
+        tree.radius[i] *= scale;
+      }
+      Mat44d rotation = matrix;
+      Imath::removeScalingAndShear(rotation);
+      const Imath::Quatd turn = Imath::extractQuat(rotation);
+      for (skeleton::LeafSpot& leaf : tree.leaves) {
+        leaf.position = Vec3f(tree.positions[static_cast<std::size_t>(leaf.node)]);
+        const Imath::Quatd q(leaf.orientation[3], leaf.orientation[0], leaf.orientation[1], leaf.orientation[2]);
+        const Imath::Quatd r = q * turn;  // Imath composes row-vector style: q first, then turn
+        leaf.orientation = {static_cast<float>(r.v.x), static_cast<float>(r.v.y), static_cast<float>(r.v.z), static_cast<float>(r.r)};
+        leaf.scale *= scale;
+      }
+      return std::make_shared<SkeletonData>(std::move(tree));
+    }
     default:
       c.fail(std::string("cannot transform ") + data_kind_article(input->kind()));
   }
@@ -38,8 +61,8 @@ DataPtr transformed(const DataPtr& input, const Mat44d& matrix, const CookContex
 
 NodeSpec declare_transform() {
   return NodeSpec("transform", "Scales, rotates (X, then Y, then Z) and then translates its input about a pivot. Level sets are resampled "
-                "onto an axis-aligned grid; point radii scale with the mean scale.")
-      .input("input", {DataKind::kMesh, DataKind::kPoints, DataKind::kLevelSet}, "geometry to move")
+                "onto an axis-aligned grid; point and skeleton radii scale with the mean scale.")
+      .input("input", {DataKind::kMesh, DataKind::kPoints, DataKind::kLevelSet, DataKind::kSkeleton}, "geometry to move")
       .outputs_like_input(0)
       .param(param::vec3("translate", {0, 0, 0}, "offset, applied last").at_least(-1e6).at_most(1e6).in("world units"))
       .param(param::vec3("rotate", {0, 0, 0}, "rotation about X, then Y, then Z").at_least(-3600).at_most(3600).in("degrees"))

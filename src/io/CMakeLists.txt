@@ -3,5 +3,6 @@ add_library(scatree_io STATIC
   mesh_files.cpp
   point_files.cpp
   points.cpp
+  skeleton_files.cpp
 )
-target_link_libraries(scatree_io PUBLIC scatree_core PRIVATE CGAL::CGAL)
+target_link_libraries(scatree_io PUBLIC scatree_core scatree_skeleton PRIVATE CGAL::CGAL)

@@ -1,6 +1,7 @@
 # Level sets (OpenVDB). Only the .cpp files here and in src/sampling include OpenVDB; Embree is
 # confined to winding_vote.cpp.
 add_library(scatree_volume STATIC
+  distance_sampler.cpp
   level_set.cpp
   mesh_to_volume.cpp
   operations.cpp

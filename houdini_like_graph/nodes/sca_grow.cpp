@@ -1,0 +1,151 @@
+// sca_grow: the space colonization growth engine (docs/growth.md).
+#include <algorithm>
+
+#include "core/log.h"
+#include "core/text.h"
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/registry.h"
+#include "sca/growth.h"
+#include "volume/distance_sampler.h"
+
+namespace scatree::graph {
+namespace {
+
+// An obstacle level set as the growth engine sees it.
+class LevelSetObstacle : public sca::ObstacleField {
+ public:
+  explicit LevelSetObstacle(const volume::LevelSet& level_set) : sampler_(level_set) {}
+  double distance(const Vec3d& p) const override { return sampler_.distance(p); }
+  Vec3d gradient(const Vec3d& p) const override { return sampler_.gradient(p); }
+  double step() const override { return sampler_.voxel_size() / 2; }
+
+ private:
+  volume::DistanceSampler sampler_;
+};
+
+void check_range(const nlohmann::json& p, const char* name) {
+  if (p[name][0].get<double>() > p[name][1].get<double>()) {
+    throw ParamProblem(name, "expected [min, max] with min <= max, got [" + format_number(p[name][0].get<double>()) +
+                                 ", " + format_number(p[name][1].get<double>()) + "]");
+  }
+}
+
+NodeSpec declare_sca_grow() {
+  NodeSpec spec("sca_grow",
+                "Grows a branch skeleton into attraction points by space colonization (Runions et al. 2007) with the "
+                "seed thesis's extensions: trunk, wobble, dynamic segment length and bias, per-point settings, "
+                "obstacles, several competing roots, self-generating clouds and leaf spots. Rules: docs/growth.md.");
+  spec.input("attractors", {DataKind::kPoints}, "attraction points, with their per-point settings")
+      .optional_input("roots", {DataKind::kPoints}, "one tree grows from each point; default: the `root` parameter")
+      .optional_input("obstacles", {DataKind::kLevelSet}, "a level set the tree never enters")
+      .outputs(DataKind::kSkeleton)
+      .param(param::vec3("root", {0, 0, 0}, "where the tree starts when no roots are connected").at_least(-1e6).at_most(1e6).in("world units"))
+      .param(param::number("segment_length", 0.05, "D, the length of every new segment").above(0).at_most(100).in("world units"))
+      .param(param::vec2("segment_length_range", {0, 0}, "dynamic segment length: a new D in [min, max] every iteration; [0, 0] for off")
+                 .at_least(0).at_most(100).in("world units"))
+      .param(param::number("influence_radius", 0.4, "d_i for points that carry none (<= 0)").above(0).at_most(1e6).in("world units"))
+      .param(param::number("kill_distance", 0.06, "d_k for points that carry none (<= 0)").above(0).at_most(1e6).in("world units"))
+      .param(param::vec3("bias", {0, 0, 0}, "g, the tropism added to every growth direction (unit directions have length 1)")
+                 .at_least(-100).at_most(100))
+      .param(param::integer("dynamic_bias_interval", 0, "a new random bias component every k iterations; 0 for off").at_least(0).at_most(1000000)
+                 .in("iterations"))
+      .param(param::number("dynamic_bias_magnitude", 0.0, "length of the random bias component").at_least(0).at_most(100))
+      .param(param::flag("trunk", true, "trunk nodes reach every point until trunk_reach_kills points have died, so a trunk grows to a distant crown"))
+      .param(param::integer("trunk_reach_kills", 5, "points that must die before trunk nodes become ordinary").at_least(0).at_most(1000000000))
+      .param(param::number("trunk_wobble", 0.0, "length of a random vector added to each trunk growth direction").at_least(0).at_most(10))
+      .param(param::integer("max_iterations", 1000, "stop after this many iterations").at_least(1).at_most(10000000))
+      .param(param::integer("max_nodes", 2000000, "stop adding nodes at this count").at_least(1).at_most(1000000000))
+      .param(param::integer("max_children", 0, "children a node may have; 0 for no limit").at_least(0).at_most(1000))
+      .param(param::flag("self_generate", false, "when growth stalls, spawn a new cloud ahead of a tip (up to max_clouds)"))
+      .param(param::integer("max_clouds", 4, "self-generated clouds at most").at_least(0).at_most(10000))
+      .param(param::choice("shape", "sphere", {"sphere", "box"}, "shape of self-generated clouds"))
+      .param(param::vec2("cloud_size_range", {0.6, 1.2}, "diameter (sphere) or edge (box) of a self-generated cloud")
+                 .above(0).at_most(1e6).in("world units"))
+      .param(param::int2("cloud_points_range", {300, 800}, "points in a self-generated cloud").at_least(1).at_most(10000000))
+      .param(param::flag("inherit", true, "self-generated clouds take the first attraction point's settings; else drawn around the defaults"))
+      .param(param::integer("leaves_per_spawn", 1, "leaf spots made when a point with a leaf chance dies (and its draw succeeds)")
+                 .at_least(0).at_most(100))
+      .param(param::vec2("leaf_scale_range", {0.8, 1.2}, "scale of each leaf spot, drawn uniformly").above(0).at_most(1000))
+      .param(param::integer("leaf_types", 1, "leaf spots get a type id in [0, leaf_types)").at_least(1).at_most(64))
+      .param(param::integer("seed", 1, "random seed (with the node name)").at_least(0).at_most(2147483647));
+  spec.check_params = [](const nlohmann::json& p) {
+    check_range(p, "segment_length_range");
+    check_range(p, "cloud_size_range");
+    check_range(p, "cloud_points_range");
+    check_range(p, "leaf_scale_range");
+    if (p["segment_length_range"][1].get<double>() > 0 && !(p["segment_length_range"][0].get<double>() > 0)) {
+      throw ParamProblem("segment_length_range", "expected a minimum above 0 when the range is on");
+    }
+  };
+  spec.cooks([](CookContext& c) -> DataPtr {
+    sca::GrowthSettings s;
+    s.segment_length = c.number("segment_length");
+    const auto range = c.vec2("segment_length_range");
+    s.dynamic_segment = range[1] > 0;
+    s.segment_min = range[0];
+    s.segment_max = range[1];
+    s.influence_radius = c.number("influence_radius");
+    s.kill_distance = c.number("kill_distance");
+    s.bias = c.vec3("bias");
+    s.dynamic_bias_interval = static_cast<int>(c.integer("dynamic_bias_interval"));
+    s.dynamic_bias_magnitude = c.number("dynamic_bias_magnitude");
+    s.trunk = c.flag("trunk");
+    s.trunk_reach_kills = static_cast<int>(c.integer("trunk_reach_kills"));
+    s.trunk_wobble = c.number("trunk_wobble");
+    s.max_iterations = static_cast<int>(c.integer("max_iterations"));
+    s.max_nodes = c.integer("max_nodes");
+    s.max_children = static_cast<int>(c.integer("max_children"));
+    s.clouds.enabled = c.flag("self_generate");
+    s.clouds.max_clouds = static_cast<int>(c.integer("max_clouds"));
+    s.clouds.shape = c.text("shape") == "box" ? sca::CloudShape::kBox : sca::CloudShape::kSphere;
+    const auto size = c.vec2("cloud_size_range");
+    s.clouds.size_min = size[0];
+    s.clouds.size_max = size[1];
+    const auto count = c.vec2("cloud_points_range");
+    s.clouds.points_min = static_cast<int>(count[0]);
+    s.clouds.points_max = static_cast<int>(count[1]);
+    s.clouds.inherit = c.flag("inherit");
+    s.leaves.per_spawn = static_cast<int>(c.integer("leaves_per_spawn"));
+    const auto scale = c.vec2("leaf_scale_range");
+    s.leaves.scale_min = scale[0];
+    s.leaves.scale_max = scale[1];
+    s.leaves.types = static_cast<int>(c.integer("leaf_types"));
+    s.seed = c.random("growth").next_u64();
+
+    sca::GrowthInput input;
+    input.points = &c.input_as<PointsData>(0).points();
+    std::unique_ptr<LevelSetObstacle> obstacle;
+    for (std::size_t i = 1; i < c.input_count(); ++i) {
+      if (c.input(i)->kind() == DataKind::kPoints) {
+        for (const Vec3f& p : c.input_as<PointsData>(i).points().positions) input.roots.emplace_back(p);
+        if (input.roots.empty()) c.fail("the roots input has no points");
+      } else {
+        obstacle = std::make_unique<LevelSetObstacle>(c.input_as<LevelSetData>(i).level_set());
+        input.obstacle = obstacle.get();
+      }
+    }
+    if (input.roots.empty()) input.roots.push_back(c.vec3("root"));
+
+    const std::size_t total = input.points->size();
+    Progress progress("sca_grow " + c.node(), total);
+    sca::GrowthReport report;
+    skeleton::Skeleton tree = sca::grow(input, s, &report, [&](int iteration, std::size_t live, std::size_t nodes) {
+      progress.update(total > live ? total - live : 0, "iteration " + std::to_string(iteration) + ", " +
+                                                           std::to_string(live) + " live points, " + std::to_string(nodes) + " nodes");
+    });
+    progress.finish();
+    if (report.out_of_reach) {
+      log_warning("node '" + c.node() + "': no attraction point is within reach of a root, so nothing grew; "
+                  "turn on trunk, move the root, or raise influence_radius");
+    }
+    nlohmann::json details = {{"stop", report.stop_reason}, {"points", report.points}, {"killed", report.killed},
+                              {"clouds_spawned", report.clouds_spawned}};
+    return std::make_shared<SkeletonData>(std::move(tree), details);
+  });
+  return spec;
+}
+
+}  // namespace
+}  // namespace scatree::graph
+
+SCATREE_REGISTER_NODE(scatree::graph::declare_sca_grow)
