@@ -35,3 +35,6 @@ find_package(benchmark REQUIRED)
 add_executable(bench_volume bench/bench_volume.cpp)
 target_link_libraries(bench_volume PRIVATE scatree_volume scatree_sampling scatree_meshing benchmark::benchmark)
 set_target_properties(bench_volume PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+scatree_test(test_sca sca/test_growth.cpp sca/test_skeleton.cpp)
+target_link_libraries(test_sca PRIVATE scatree_sca scatree_skeleton scatree_volume scatree_io TBB::tbb)

@@ -65,6 +65,7 @@ class Engine {
   skeleton::Skeleton run(GrowthReport* report, const GrowthProgress& progress) {
     GrowthReport local;
     GrowthReport& r = report ? *report : local;
+    r = GrowthReport{};
     take_new_nodes(0, static_cast<std::int32_t>(tree_.size()), 0);
     int iteration = 0;
     int spawned = 0;
@@ -239,7 +240,8 @@ class Engine {
     // A node whose points, D and g are those of its last growth would only repeat its child,
     // which coincides and is not added; so only changed nodes are looked at, unless D or g
     // changed or the trunk wobbles.
-    if (trunk_mode_ || rules::step_changes(s_, iteration)) {
+    if (trunk_mode_ || reconsider_all_ || rules::step_changes(s_, iteration)) {
+      reconsider_all_ = false;
       for (std::size_t v = 0; v < members_.size(); ++v) {
         if (!members_[v].empty()) mark_dirty(static_cast<std::int32_t>(v));
       }
@@ -509,6 +511,8 @@ class Engine {
 
   void end_trunk() {
     trunk_mode_ = false;
+    // Trunk nodes last grew with a wobble; without it their next child may differ.
+    reconsider_all_ = true;
     for (std::size_t p = 0; p < px_.size(); ++p) {
       if (alive_[p]) associate(static_cast<std::int32_t>(p), best_a_[p]);
     }
@@ -570,6 +574,7 @@ class Engine {
   std::size_t live_ = 0, killed_ = 0;
   double max_reach_ = 0.0;
   bool trunk_mode_ = false;
+  bool reconsider_all_ = false;
 
   Vec3d lo_{0.0};
   double h_ = 1.0;

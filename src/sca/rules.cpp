@@ -78,10 +78,15 @@ std::optional<Vec3d> place_child(const Vec3d& v, const Vec3d& direction, double 
   if (normal.length() < 1e-12) normal = obstacle->gradient(v);
   if (normal.length() < 1e-12) return std::nullopt;
   normal.normalize();
+  // Deflected: the component into the obstacle removed and a slight outward lean added, so a
+  // branch creeps around a convex obstacle instead of stopping at it.
   const double into = direction ^ normal;
-  if (into >= 0.0) return std::nullopt;
-  Vec3d along = direction - normal * into;
-  if (along.length() < 1e-9) return std::nullopt;
+  Vec3d along = direction - normal * std::min(into, 0.0);
+  if (along.length() < 1e-6) {
+    // Head-on: slide along the surface in a fixed direction perpendicular to the normal.
+    along = normal % (std::fabs(normal.x) < 0.9 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0));
+  }
+  along = along.normalized() + normal * kOutwardLean;
   along.normalize();
   const Vec3d deflected = v + along * D;
   if (clear(v, deflected, D, *obstacle)) return deflected;

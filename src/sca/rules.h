@@ -34,6 +34,8 @@ Vec3d finish_direction(const Vec3d& n_hat, const Vec3d& g, const Vec3d& wobble);
 // The child of `v` at distance D along `direction`, kept out of the obstacle: deflected once
 // along the obstacle's surface, or dropped.
 std::optional<Vec3d> place_child(const Vec3d& v, const Vec3d& direction, double D, const ObstacleField* obstacle);
+// A deflected direction leans this much (against a unit direction) away from the obstacle.
+inline constexpr double kOutwardLean = 0.25;
 // Two children closer than this fraction of D coincide.
 inline constexpr double kCoincide = 1e-3;
 
