@@ -102,8 +102,8 @@ TEST_F(GraphTest, MissingOrWrongInputs) {
                                 "    \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"]},\n"
                                 "    \"moved\": {\"type\": \"transform\",\n"
                                 "                \"inputs\": {\"input\": \"out\"}}")),
-            "g.json:7: node 'moved' (transform): input 'input' expects a mesh, points or a level set, but 'out' "
-            "(rop_geometry) gives nothing");
+            "g.json:7: node 'moved' (transform): input 'input' expects a mesh, points, a level set or a skeleton, "
+            "but 'out' (rop_geometry) gives nothing");
   EXPECT_EQ(error_of(graph_with("    \"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}},\n"
                                 "    \"moved\": {\"type\": \"transform\", \"inputs\": {\"geometry\": \"crown\"}}")),
             "g.json:5: node 'moved' (transform): unknown input 'geometry'");
