@@ -38,3 +38,6 @@ set_target_properties(bench_volume PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 
 scatree_test(test_sca sca/test_growth.cpp sca/test_skeleton.cpp)
 target_link_libraries(test_sca PRIVATE scatree_sca scatree_skeleton scatree_volume scatree_io TBB::tbb)
+add_executable(bench_growth bench/bench_growth.cpp)
+target_link_libraries(bench_growth PRIVATE scatree_sca benchmark::benchmark)
+set_target_properties(bench_growth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
