@@ -24,7 +24,7 @@ target_link_libraries(test_io PRIVATE scatree_io)
 scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_registry.cpp $<TARGET_OBJECTS:scatree_nodes>)
 target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 
-scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp)
+scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp cli/test_growth_graph.cpp)
 target_link_libraries(test_cli PRIVATE OpenVDB::openvdb)
 
 scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp)

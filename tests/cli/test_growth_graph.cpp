@@ -1,0 +1,91 @@
+// sca_grow through the binary: reports, roots, skeleton files, warnings and the example error.
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "support/support.h"
+
+namespace fs = std::filesystem;
+using namespace scatree;
+using nlohmann::json;
+
+namespace {
+
+class GrowthGraph : public test::ScratchTest {
+ protected:
+  void SetUp() override {
+    ScratchTest::SetUp();
+    test::write_text(dir_ / "roots.xyz", "-0.5 0 0\n0.5 0 0\n");
+    test::write_text(dir_ / "tree.json", R"json({
+  "format": "scatree-graph/1",
+  "nodes": {
+    "crown":  {"type": "sphere", "params": {"center": [0, 1.5, 0], "radius": 0.8, "voxel_size": 0.04}},
+    "points": {"type": "scatter", "inputs": ["crown"],
+               "params": {"count": 3000, "seed": 2, "influence_radius": 0.35, "kill_distance": 0.05, "leaf_chance": 0.5}},
+    "roots":  {"type": "file_points", "params": {"path": "roots.xyz"}},
+    "tree":   {"type": "sca_grow", "inputs": {"attractors": "points", "roots": "roots"},
+               "params": {"segment_length": 0.04, "leaf_types": 3, "seed": 1}},
+    "smooth": {"type": "skeleton_smooth", "inputs": ["tree"]},
+    "ply":    {"type": "rop_skeleton", "inputs": ["smooth"], "params": {"path": "out/tree.ply"}}
+  }
+})json");
+  }
+};
+
+}  // namespace
+
+TEST_F(GrowthGraph, ReportsTheTreeAndWritesItsSkeleton) {
+  const auto result = test::run_scatree({"run", (dir_ / "tree.json").string(), "--report", (dir_ / "r.json").string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const json report = json::parse(test::read_text(dir_ / "r.json"));
+  json tree;
+  for (const auto& entry : report["nodes"]) {
+    if (entry["name"] == "tree") tree = entry["output"];
+  }
+  ASSERT_TRUE(tree.is_object());
+  EXPECT_EQ(tree["trees"], 2);
+  EXPECT_GT(tree["nodes"].get<int>(), 1000);
+  EXPECT_GT(tree["leaves"].get<int>(), 500);
+  EXPECT_GT(tree["iterations"].get<int>(), 10);
+  std::ifstream in(dir_ / "out" / "tree.ply", std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "ply");
+  bool counted = false;
+  while (std::getline(in, line) && line != "end_header") {
+    if (line.rfind("element vertex ", 0) == 0) {
+      EXPECT_EQ(std::stoi(line.substr(15)), tree["nodes"].get<int>());
+      counted = true;
+    }
+  }
+  EXPECT_TRUE(counted);
+  // The same graph again, from the cache, with one thread: the same bytes.
+  const std::string first = test::read_text(dir_ / "out" / "tree.ply");
+  ASSERT_EQ(test::run_scatree({"run", (dir_ / "tree.json").string(), "--threads", "1", "--quiet"}).exit_code, 0);
+  EXPECT_EQ(test::read_text(dir_ / "out" / "tree.ply"), first);
+}
+
+TEST_F(GrowthGraph, OutOfReachWarnsAndBadValuesAreGraphErrors) {
+  const auto far = test::run_scatree({"run", (dir_ / "tree.json").string(), "--set", "tree.trunk=false",
+                                      "--set", "crown.center=[0,5,0]", "--report", (dir_ / "r.json").string()});
+  ASSERT_EQ(far.exit_code, 0) << far.err;
+  EXPECT_NE(far.err.find("warning: node 'tree': no attraction point is within reach of a root"), std::string::npos) << far.err;
+  const auto bad = test::run_scatree({"run", (dir_ / "tree.json").string(), "--set", "tree.segment_length=-1"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(bad.err, "error: command line (--set tree.segment_length=-1): node 'tree' (sca_grow): parameter "
+                     "'segment_length': expected a number > 0, got -1\n");
+  test::write_text(dir_ / "bad.json", R"json({
+  "format": "scatree-graph/1",
+  "nodes": {
+    "crown":  {"type": "sphere"},
+    "points": {"type": "scatter", "inputs": ["crown"]},
+    "tree":   {"type": "sca_grow", "inputs": {"attractors": "points"},
+               "params": {"segment_length": -1}},
+    "ply":    {"type": "rop_skeleton", "inputs": ["tree"]}
+  }
+})json");
+  const auto example = test::run_scatree({"run", (dir_ / "bad.json").string()});
+  EXPECT_EQ(example.exit_code, 2);
+  EXPECT_EQ(example.err, "error: " + (dir_ / "bad.json").string() +
+                             ":7: node 'tree' (sca_grow): parameter 'segment_length': expected a number > 0, got -1\n");
+}
