@@ -1,5 +1,7 @@
 #include "io/mesh.h"
 
+#include "core/binary.h"
+
 #include <cmath>
 #include <cstring>
 #include <istream>
@@ -10,17 +12,6 @@ namespace scatree::io {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '1'};
-
-template <class T>
-void put(std::ostream& out, const T& value) {
-  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
-template <class T>
-void get(std::istream& in, T& value) {
-  in.read(reinterpret_cast<char*>(&value), sizeof(T));
-  if (!in) throw RuntimeError("truncated mesh data");
-}
 
 }  // namespace
 
@@ -78,29 +69,17 @@ Mesh merge_meshes(const std::vector<const Mesh*>& meshes) {
 
 void write_mesh_binary(const Mesh& mesh, std::ostream& out) {
   out.write(kMagic, sizeof(kMagic));
-  put(out, static_cast<std::uint64_t>(mesh.positions.size()));
-  put(out, static_cast<std::uint64_t>(mesh.triangles.size()));
-  out.write(reinterpret_cast<const char*>(mesh.positions.data()),
-            static_cast<std::streamsize>(mesh.positions.size() * sizeof(Vec3f)));
-  out.write(reinterpret_cast<const char*>(mesh.triangles.data()),
-            static_cast<std::streamsize>(mesh.triangles.size() * sizeof(Triangle)));
+  write_array(out, mesh.positions);
+  write_array(out, mesh.triangles);
 }
 
 Mesh read_mesh_binary(std::istream& in) {
   char magic[sizeof(kMagic)];
   in.read(magic, sizeof(magic));
   if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not mesh data");
-  std::uint64_t vertex_count = 0, face_count = 0;
-  get(in, vertex_count);
-  get(in, face_count);
   Mesh mesh;
-  mesh.positions.resize(vertex_count);
-  mesh.triangles.resize(face_count);
-  in.read(reinterpret_cast<char*>(mesh.positions.data()),
-          static_cast<std::streamsize>(vertex_count * sizeof(Vec3f)));
-  in.read(reinterpret_cast<char*>(mesh.triangles.data()),
-          static_cast<std::streamsize>(face_count * sizeof(Triangle)));
-  if (!in) throw RuntimeError("truncated mesh data");
+  read_array(in, mesh.positions, "mesh data");
+  read_array(in, mesh.triangles, "mesh data");
   return mesh;
 }
 

@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "core/atomic_file.h"
+#include "io/soup.h"
 
 namespace fs = std::filesystem;
 
@@ -22,7 +23,6 @@ namespace {
 
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
-using Polygon = std::vector<std::size_t>;
 
 const char* format_name(MeshFormat format) {
   switch (format) {
@@ -104,11 +104,7 @@ Mesh read_mesh_file(const fs::path& path) {
   }
 
   Mesh mesh;
-  mesh.positions.reserve(points.size());
-  for (const Point& p : points) {
-    mesh.positions.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                static_cast<float>(p.z()));
-  }
+  append_points(points, mesh.positions);
   mesh.triangles.reserve(polygons.size());
   for (std::size_t f = 0; f < polygons.size(); ++f) {
     const Polygon& polygon = polygons[f];
@@ -123,11 +119,7 @@ Mesh read_mesh_file(const fs::path& path) {
                         std::to_string(points.size()) + " vertices");
       }
     }
-    for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
-      mesh.triangles.push_back({static_cast<std::uint32_t>(polygon[0]),
-                                static_cast<std::uint32_t>(polygon[k]),
-                                static_cast<std::uint32_t>(polygon[k + 1])});
-    }
+    append_fan(polygon, mesh.triangles);
   }
   try {
     validate_mesh(mesh);
@@ -144,11 +136,8 @@ void write_mesh_file(const Mesh& mesh, const fs::path& path) {
                        "', expected " + mesh_formats_text());
   }
   std::vector<Point> points;
-  points.reserve(mesh.positions.size());
-  for (const Vec3f& p : mesh.positions) points.emplace_back(p.x, p.y, p.z);
   std::vector<Polygon> polygons;
-  polygons.reserve(mesh.triangles.size());
-  for (const Triangle& t : mesh.triangles) polygons.push_back({t[0], t[1], t[2]});
+  mesh_to_soup(mesh, points, polygons);
 
   AtomicFile file(path);
   const std::string temporary = file.temporary_path().string();

@@ -5,24 +5,13 @@
 #include <istream>
 #include <ostream>
 
+#include "core/binary.h"
 #include "core/error.h"
 
 namespace scatree::io {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'C', 'T', 'P', 'N', 'T', 'S', '1'};
-
-template <class T>
-void put_array(std::ostream& out, const std::vector<T>& values) {
-  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(T)));
-}
-
-template <class T>
-void get_array(std::istream& in, std::vector<T>& values, std::size_t n) {
-  values.resize(n);
-  in.read(reinterpret_cast<char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw RuntimeError("truncated point data");
-}
 
 }  // namespace
 
@@ -73,30 +62,26 @@ void PointCloud::validate() const {
 
 void write_points_binary(const PointCloud& points, std::ostream& out) {
   out.write(kMagic, sizeof(kMagic));
-  const std::uint64_t n = points.size();
-  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
-  put_array(out, points.positions);
-  put_array(out, points.influence_radius);
-  put_array(out, points.kill_distance);
-  put_array(out, points.weight);
-  put_array(out, points.leaf_chance);
-  put_array(out, points.cloud);
+  write_array(out, points.positions);
+  write_array(out, points.influence_radius);
+  write_array(out, points.kill_distance);
+  write_array(out, points.weight);
+  write_array(out, points.leaf_chance);
+  write_array(out, points.cloud);
 }
 
 PointCloud read_points_binary(std::istream& in) {
   char magic[sizeof(kMagic)];
   in.read(magic, sizeof(magic));
   if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not point data");
-  std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
-  if (!in) throw RuntimeError("truncated point data");
   PointCloud points;
-  get_array(in, points.positions, n);
-  get_array(in, points.influence_radius, n);
-  get_array(in, points.kill_distance, n);
-  get_array(in, points.weight, n);
-  get_array(in, points.leaf_chance, n);
-  get_array(in, points.cloud, n);
+  read_array(in, points.positions, "point data");
+  read_array(in, points.influence_radius, "point data");
+  read_array(in, points.kill_distance, "point data");
+  read_array(in, points.weight, "point data");
+  read_array(in, points.leaf_chance, "point data");
+  read_array(in, points.cloud, "point data");
+  points.validate();
   return points;
 }
 

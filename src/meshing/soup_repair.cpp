@@ -7,12 +7,14 @@
 
 #include <numeric>
 
+#include "io/soup.h"
+
 namespace scatree::meshing {
 namespace {
 
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
-using Polygon = std::vector<std::size_t>;
+using io::Polygon;
 
 std::size_t find_root(std::vector<std::size_t>& parent, std::size_t i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
@@ -24,24 +26,15 @@ std::size_t find_root(std::vector<std::size_t>& parent, std::size_t i) {
 io::Mesh repair_soup(const io::Mesh& mesh, SoupRepairReport* report) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   std::vector<Point> points;
-  points.reserve(mesh.positions.size());
-  for (const Vec3f& p : mesh.positions) points.emplace_back(p.x, p.y, p.z);
   std::vector<Polygon> polygons;
-  polygons.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles) polygons.push_back({t[0], t[1], t[2]});
+  io::mesh_to_soup(mesh, points, polygons);
 
   PMP::repair_polygon_soup(points, polygons);
   PMP::orient_polygon_soup(points, polygons);
 
   io::Mesh out;
-  out.positions.reserve(points.size());
-  for (const Point& p : points) out.positions.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-  for (const Polygon& polygon : polygons) {
-    for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
-      out.triangles.push_back({static_cast<std::uint32_t>(polygon[0]), static_cast<std::uint32_t>(polygon[k]),
-                               static_cast<std::uint32_t>(polygon[k + 1])});
-    }
-  }
+  io::append_points(points, out.positions);
+  for (const Polygon& polygon : polygons) io::append_fan(polygon, out.triangles);
 
   // Parts joined by shared vertices; each part's signed volume says which way it faces.
   std::vector<std::size_t> parent(out.positions.size());

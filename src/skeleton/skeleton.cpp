@@ -6,29 +6,13 @@
 #include <ostream>
 #include <string>
 
+#include "core/binary.h"
 #include "core/error.h"
 
 namespace scatree::skeleton {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'C', 'T', 'S', 'K', 'E', 'L', '1'};
-
-template <class T>
-void put(std::ostream& out, const std::vector<T>& values) {
-  const std::uint64_t n = values.size();
-  out.write(reinterpret_cast<const char*>(&n), sizeof(n));
-  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
-}
-
-template <class T>
-void get(std::istream& in, std::vector<T>& values) {
-  std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
-  if (!in || n > (1ULL << 34)) throw RuntimeError("damaged skeleton data");
-  values.resize(n);
-  in.read(reinterpret_cast<char*>(values.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw RuntimeError("truncated skeleton data");
-}
 
 }  // namespace
 
@@ -72,14 +56,14 @@ std::vector<std::vector<std::int32_t>> Skeleton::children() const {
 
 void write_skeleton_binary(const Skeleton& s, std::ostream& out) {
   out.write(kMagic, sizeof(kMagic));
-  put(out, s.positions);
-  put(out, s.parent);
-  put(out, s.depth);
-  put(out, s.trunk);
-  put(out, s.tree);
-  put(out, s.born);
-  put(out, s.radius);
-  put(out, s.leaves);
+  write_array(out, s.positions);
+  write_array(out, s.parent);
+  write_array(out, s.depth);
+  write_array(out, s.trunk);
+  write_array(out, s.tree);
+  write_array(out, s.born);
+  write_array(out, s.radius);
+  write_array(out, s.leaves);
   const std::int32_t counts[2] = {s.iterations, s.trees};
   out.write(reinterpret_cast<const char*>(counts), sizeof(counts));
 }
@@ -89,14 +73,14 @@ Skeleton read_skeleton_binary(std::istream& in) {
   in.read(magic, sizeof(magic));
   if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not skeleton data");
   Skeleton s;
-  get(in, s.positions);
-  get(in, s.parent);
-  get(in, s.depth);
-  get(in, s.trunk);
-  get(in, s.tree);
-  get(in, s.born);
-  get(in, s.radius);
-  get(in, s.leaves);
+  read_array(in, s.positions, "skeleton data");
+  read_array(in, s.parent, "skeleton data");
+  read_array(in, s.depth, "skeleton data");
+  read_array(in, s.trunk, "skeleton data");
+  read_array(in, s.tree, "skeleton data");
+  read_array(in, s.born, "skeleton data");
+  read_array(in, s.radius, "skeleton data");
+  read_array(in, s.leaves, "skeleton data");
   std::int32_t counts[2];
   in.read(reinterpret_cast<char*>(counts), sizeof(counts));
   if (!in) throw RuntimeError("truncated skeleton data");

@@ -3,12 +3,20 @@
 
 #include <openvdb/openvdb.h>
 
+#include "core/interrupt.h"
 #include "volume/level_set.h"
 
 namespace scatree::volume {
 
 struct LevelSet::Grid {
   openvdb::FloatGrid::Ptr grid;
+};
+
+// An OpenVDB interrupter that lets long operations stop on Ctrl-C.
+struct InterruptCheck {
+  void start(const char* = nullptr) {}
+  void end() {}
+  bool wasInterrupted(int = -1) { return interrupted(); }
 };
 
 // openvdb::initialize(), once.

@@ -18,12 +18,6 @@
 namespace scatree::volume {
 namespace {
 
-struct InterruptCheck {
-  void start(const char* = nullptr) {}
-  void end() {}
-  bool wasInterrupted(int = -1) { return interrupted(); }
-};
-
 openvdb::FloatGrid::Ptr unsigned_distance(const io::Mesh& mesh, const openvdb::math::Transform& xform, float band) {
   std::vector<openvdb::Vec3s> points(mesh.positions.size());
   for (std::size_t i = 0; i < points.size(); ++i) {

@@ -13,13 +13,6 @@
 namespace scatree::volume {
 namespace {
 
-// Lets OpenVDB's long operations stop on Ctrl-C.
-struct InterruptCheck {
-  void start(const char* = nullptr) {}
-  void end() {}
-  bool wasInterrupted(int = -1) { return interrupted(); }
-};
-
 openvdb::FloatGrid::Ptr resampled_to(const openvdb::FloatGrid& input, const openvdb::math::Transform& target,
                                      float background) {
   auto output = openvdb::FloatGrid::create(background);
