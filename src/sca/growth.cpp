@@ -42,7 +42,11 @@ class Engine {
     if (input.roots.empty()) throw RuntimeError("no roots to grow from");
     cloud_ = *input.points;
     cloud_.validate();
-    first_cloud_ = cloud_;
+    // Spawned clouds may inherit the first point's settings; nothing else of the input is kept twice.
+    if (cloud_.size() > 0) {
+      first_cloud_.push_back(cloud_.positions[0], cloud_.influence_radius[0], cloud_.kill_distance[0], cloud_.weight[0],
+                             cloud_.leaf_chance[0], cloud_.cloud[0]);
+    }
     obstacle_ = input.obstacle;
     for (std::size_t r = 0; r < input.roots.size(); ++r) {
       const Vec3d& root = input.roots[r];
@@ -113,17 +117,17 @@ class Engine {
 
   void append_point_data(std::size_t from) {
     const std::size_t n = cloud_.size();
-    px_.resize(n), py_.resize(n), pz_.resize(n), di2_.resize(n), dk2_.resize(n), weight_.resize(n);
+    pts_.resize(n), di2_.resize(n), dk2_.resize(n);
     alive_.resize(n, 1), assoc_.resize(n, -1), best_a_.resize(n, -1), best_a_d2_.resize(n, kInfinity);
     best_t_.resize(n, -1), best_t_d2_.resize(n, kInfinity);
     for (std::size_t i = from; i < n; ++i) {
-      px_[i] = cloud_.positions[i].x;
-      py_[i] = cloud_.positions[i].y;
-      pz_[i] = cloud_.positions[i].z;
+      pts_[i].x = cloud_.positions[i].x;
+      pts_[i].y = cloud_.positions[i].y;
+      pts_[i].z = cloud_.positions[i].z;
       const double di = rules::influence_of(cloud_, i, s_), dk = rules::kill_of(cloud_, i, s_);
       di2_[i] = di * di;
       dk2_[i] = dk * dk;
-      weight_[i] = cloud_.weight[i];
+      pts_[i].w = cloud_.weight[i];
       max_reach_ = std::max(max_reach_, di);
     }
     live_ += n - from;
@@ -131,10 +135,10 @@ class Engine {
 
   void build_cells() {
     Vec3d lo(kInfinity), hi(-kInfinity);
-    for (std::size_t i = 0; i < px_.size(); ++i) {
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
       if (!alive_[i]) continue;
-      lo = Vec3d(std::min(lo.x, px_[i]), std::min(lo.y, py_[i]), std::min(lo.z, pz_[i]));
-      hi = Vec3d(std::max(hi.x, px_[i]), std::max(hi.y, py_[i]), std::max(hi.z, pz_[i]));
+      lo = Vec3d(std::min(lo.x, pts_[i].x), std::min(lo.y, pts_[i].y), std::min(lo.z, pts_[i].z));
+      hi = Vec3d(std::max(hi.x, pts_[i].x), std::max(hi.y, pts_[i].y), std::max(hi.z, pts_[i].z));
     }
     if (!(lo.x <= hi.x)) lo = hi = Vec3d(0.0);
     // One influence radius (measured fastest: finer cells cost more in bookkeeping than they save
@@ -149,10 +153,10 @@ class Engine {
     const std::size_t cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     cell_start_.assign(cells + 1, 0);
     cell_live_.assign(cells, 0);
-    std::vector<std::uint32_t> cell_of(px_.size());
-    for (std::size_t i = 0; i < px_.size(); ++i) {
+    std::vector<std::uint32_t> cell_of(pts_.size());
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
       if (!alive_[i]) continue;
-      cell_of[i] = static_cast<std::uint32_t>(cell_index(point_cell(px_[i], py_[i], pz_[i])));
+      cell_of[i] = static_cast<std::uint32_t>(cell_index(point_cell(pts_[i].x, pts_[i].y, pts_[i].z)));
       cell_live_[cell_of[i]]++;
     }
     for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] = cell_start_[c] + cell_live_[c];
@@ -160,10 +164,10 @@ class Engine {
     cx_.resize(total), cy_.resize(total), cz_.resize(total), cdi2_.resize(total), cdk2_.resize(total);
     corig_.resize(total), cbest_.resize(total), cbest_d2_.resize(total);
     std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < px_.size(); ++i) {
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
       if (!alive_[i]) continue;
       const std::uint32_t k = fill[cell_of[i]]++;
-      cx_[k] = px_[i], cy_[k] = py_[i], cz_[k] = pz_[i], cdi2_[k] = di2_[i], cdk2_[k] = dk2_[i];
+      cx_[k] = pts_[i].x, cy_[k] = pts_[i].y, cz_[k] = pts_[i].z, cdi2_[k] = di2_[i], cdk2_[k] = dk2_[i];
       corig_[k] = static_cast<std::int32_t>(i), cbest_[k] = best_a_[i], cbest_d2_[k] = best_a_d2_[i];
     }
     stamp_.assign(cells, 0);
@@ -205,9 +209,8 @@ class Engine {
     std::uint32_t& sorted = sorted_members_[static_cast<std::size_t>(node)];
     // The list is sorted up to `sorted`; later entries were appended as points arrived. Stale
     // entries (dead points, points that moved on) go, the tail is sorted and merged in.
-    auto stale = [&](std::int32_t p) {
-      return !alive_[static_cast<std::size_t>(p)] || assoc_[static_cast<std::size_t>(p)] != node;
-    };
+    // A dead point's association is -1, so one read tells both.
+    auto stale = [&](std::int32_t p) { return assoc_[static_cast<std::size_t>(p)] != node; };
     const auto middle = std::remove_if(m.begin(), m.begin() + sorted, stale);
     const auto tail_end = std::remove_if(m.begin() + sorted, m.end(), stale);
     const auto head = middle - m.begin();
@@ -224,11 +227,11 @@ class Engine {
     bool positive = false;
     for (std::size_t k = 0; k < m.size(); ++k) {
       const std::size_t p = static_cast<std::size_t>(m[k]);
-      const Vec3d d(px_[p] - v.x, py_[p] - v.y, pz_[p] - v.z);
-      const Vec3d term = d * (weight_[p] / d.length());
+      const Vec3d d(pts_[p].x - v.x, pts_[p].y - v.y, pts_[p].z - v.z);
+      const Vec3d term = d * (pts_[p].w / d.length());
       if (k == 0) first = term;
       n += term;
-      positive = positive || weight_[p] > 0;
+      positive = positive || pts_[p].w > 0;
     }
     attracted_[static_cast<std::size_t>(node)] = positive;
     n_hat_[static_cast<std::size_t>(node)] = rules::attraction_direction(n, first);
@@ -342,7 +345,9 @@ class Engine {
     (void)cells;
     // Events land in per-thread buffers; deaths are sorted by point below, and the order of the
     // other changes does not matter.
-    tbb::enumerable_thread_specific<std::vector<Event>> deaths, changes;
+    tbb::enumerable_thread_specific<std::vector<Event>> deaths, gained;
+    tbb::enumerable_thread_specific<std::vector<std::int32_t>> lost;
+    const bool associating = !trunk_mode_;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, active.size(), 4), [&](const auto& range) {
       std::vector<std::int32_t> killer, cand;
       std::vector<double> cand_x, cand_y, cand_z;
@@ -423,16 +428,24 @@ class Engine {
         std::uint32_t out = begin;
         for (std::size_t j = 0; j < n; ++j) {
           const std::uint32_t from = begin + static_cast<std::uint32_t>(j);
+          // Each point lives in one cell, so this task alone writes its entries.
+          const std::size_t p = static_cast<std::size_t>(corig_[from]);
           if (killer[j] >= 0) {
             deaths.local().push_back({corig_[from], killer[j]});
+            if (assoc_[p] >= 0) lost.local().push_back(assoc_[p]);
+            assoc_[p] = -1;
+            alive_[p] = 0;
             continue;
           }
           if (changed[j]) {
-            // Each point lives in one cell, so this task alone writes its mirror entries.
-            const std::size_t p = static_cast<std::size_t>(corig_[from]);
             best_a_[p] = cbest_[from];
             best_a_d2_[p] = cbest_d2_[from];
-            changes.local().push_back({corig_[from], cbest_[from]});
+            // While the trunk rule holds, update_trunk decides the association.
+            if (associating) {
+              if (assoc_[p] >= 0) lost.local().push_back(assoc_[p]);
+              assoc_[p] = cbest_[from];
+              gained.local().push_back({corig_[from], cbest_[from]});
+            }
           }
           if (out != from) {
             cx_[out] = cx_[from], cy_[out] = cy_[from], cz_[out] = cz_[from], cdi2_[out] = cdi2_[from];
@@ -443,25 +456,35 @@ class Engine {
         cell_live_[c] = out - begin;
       }
     });
-    std::vector<Event> died, moved;
+    std::vector<Event> died;
     for (auto& list : deaths) died.insert(died.end(), list.begin(), list.end());
-    for (auto& list : changes) moved.insert(moved.end(), list.begin(), list.end());
-    auto by_point = [](const Event& a, const Event& b) { return a.point < b.point; };
     // Deaths in point order, so that leaf spots come out as in the reference.
-    std::sort(died.begin(), died.end(), by_point);
-
+    std::sort(died.begin(), died.end(), [](const Event& a, const Event& b) { return a.point < b.point; });
+    live_ -= died.size();
+    killed_ += died.size();
     for (const Event& e : died) {
       const std::size_t p = static_cast<std::size_t>(e.point);
-      alive_[p] = 0;
-      --live_;
-      ++killed_;
-      mark_dirty(assoc_[p]);
-      assoc_[p] = -1;
       rules::spawn_leaves(s_, iteration, p, cloud_.leaf_chance[p], e.node, tree_.positions[static_cast<std::size_t>(e.node)],
                           tree_.leaves);
     }
-    if (!trunk_mode_) {
-      for (const Event& e : moved) associate(e.point, e.node);
+    for (const auto& list : lost) {
+      for (std::int32_t node : list) mark_dirty(node);
+    }
+    // Points only ever move to new nodes: their member lists are filled by a counting sort
+    // (the order inside a list does not matter; it is sorted when summed).
+    std::vector<std::uint32_t> offsets(fresh + 1, 0);
+    for (const auto& list : gained) {
+      for (const Event& e : list) offsets[static_cast<std::size_t>(e.node - first) + 1]++;
+    }
+    for (std::size_t k = 0; k < fresh; ++k) {
+      offsets[k + 1] += offsets[k];
+      const std::uint32_t count = offsets[k + 1] - offsets[k];
+      if (count == 0) continue;
+      members_[static_cast<std::size_t>(first) + k].reserve(count);
+      mark_dirty(first + static_cast<std::int32_t>(k));
+    }
+    for (const auto& list : gained) {
+      for (const Event& e : list) members_[static_cast<std::size_t>(e.node)].push_back(e.point);
     }
     if (trunk_mode_) update_trunk(first, last);
     if (trunk_mode_ && killed_ > static_cast<std::size_t>(s_.trunk_reach_kills)) end_trunk();
@@ -484,14 +507,14 @@ class Engine {
     for (std::int32_t node = first; node < last; ++node) {
       if (tree_.trunk[static_cast<std::size_t>(node)]) trunk_nodes.push_back(node);
     }
-    const std::size_t n = px_.size();
+    const std::size_t n = pts_.size();
     std::vector<std::int32_t> want(n, -2);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
       for (std::size_t p = range.begin(); p != range.end(); ++p) {
         if (!alive_[p]) continue;
         for (std::int32_t node : trunk_nodes) {
           const Vec3d& v = tree_.positions[static_cast<std::size_t>(node)];
-          const double dx = px_[p] - v.x, dy = py_[p] - v.y, dz = pz_[p] - v.z;
+          const double dx = pts_[p].x - v.x, dy = pts_[p].y - v.y, dz = pts_[p].z - v.z;
           const double d2 = dx * dx + dy * dy + dz * dz;
           if (better(d2, node, best_t_d2_[p], best_t_[p])) {
             best_t_d2_[p] = d2;
@@ -513,7 +536,7 @@ class Engine {
     trunk_mode_ = false;
     // Trunk nodes last grew with a wobble; without it their next child may differ.
     reconsider_all_ = true;
-    for (std::size_t p = 0; p < px_.size(); ++p) {
+    for (std::size_t p = 0; p < pts_.size(); ++p) {
       if (alive_[p]) associate(static_cast<std::int32_t>(p), best_a_[p]);
     }
   }
@@ -535,7 +558,7 @@ class Engine {
       double killer_d2 = kInfinity;
       for (std::size_t v = 0; v < tree_.size(); ++v) {
         const Vec3d& q = tree_.positions[v];
-        const double dx = px_[p] - q.x, dy = py_[p] - q.y, dz = pz_[p] - q.z;
+        const double dx = pts_[p].x - q.x, dy = pts_[p].y - q.y, dz = pts_[p].z - q.z;
         const double d2 = dx * dx + dy * dy + dz * dz;
         const auto node = static_cast<std::int32_t>(v);
         if (d2 < dk2_[p] && better(d2, node, killer_d2, killer)) killer_d2 = d2, killer = node;
@@ -567,7 +590,12 @@ class Engine {
   const ObstacleField* obstacle_ = nullptr;
   skeleton::Skeleton tree_;
 
-  std::vector<double> px_, py_, pz_, di2_, dk2_, weight_;
+  // What a node's attraction sum reads of a point, together: one cache line per point.
+  struct PointSample {
+    double x, y, z, w;
+  };
+  std::vector<PointSample> pts_;
+  std::vector<double> di2_, dk2_;
   std::vector<char> alive_;
   std::vector<std::int32_t> assoc_, best_a_, best_t_;
   std::vector<double> best_a_d2_, best_t_d2_;
