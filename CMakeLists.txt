@@ -16,6 +16,8 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# No fused multiply-add anywhere: results must be bit for bit the same on every processor.
+add_compile_options(-ffp-contract=off)
 
 # Debian 12 packages; see README "Dependencies" for why each one is here.
 find_package(TBB REQUIRED)

@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -28,6 +29,36 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // (d2, node) ordering: nearer first, then lower node index.
 inline bool better(double d2, std::int32_t node, double best_d2, std::int32_t best) {
   return d2 < best_d2 || (d2 == best_d2 && node < best);
+}
+
+// The candidates (structure of arrays) within `reach` of (sx, sy, sz): their positions in the
+// list go to `hits`, their squared distances to `hit_d2`; returns how many. Four distances at a
+// time, computed with exactly the scalar operations in the same order (no fused multiply-add), so
+// the result is bit for bit that of a plain loop; AVX2 where the processor has it.
+__attribute__((target_clones("avx2", "default"))) std::size_t within_reach(
+    const double* cx, const double* cy, const double* cz, std::size_t m, double sx, double sy, double sz, double reach,
+    std::uint32_t* hits, double* hit_d2) {
+  typedef double v4 __attribute__((vector_size(32)));
+  std::size_t count = 0, q = 0;
+  for (; q + 4 <= m; q += 4) {
+    v4 x, y, z;
+    std::memcpy(&x, cx + q, sizeof(x));
+    std::memcpy(&y, cy + q, sizeof(y));
+    std::memcpy(&z, cz + q, sizeof(z));
+    const v4 dx = sx - x, dy = sy - y, dz = sz - z;
+    const v4 d2 = dx * dx + dy * dy + dz * dz;
+    const auto in = d2 < reach;
+    if (!(in[0] | in[1] | in[2] | in[3])) continue;
+    for (int k = 0; k < 4; ++k) {
+      if (in[k]) hits[count] = static_cast<std::uint32_t>(q + k), hit_d2[count++] = d2[k];
+    }
+  }
+  for (; q < m; ++q) {
+    const double dx = sx - cx[q], dy = sy - cy[q], dz = sz - cz[q];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 < reach) hits[count] = static_cast<std::uint32_t>(q), hit_d2[count++] = d2;
+  }
+  return count;
 }
 
 struct Event {
@@ -350,7 +381,8 @@ class Engine {
     const bool associating = !trunk_mode_;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, active.size(), 4), [&](const auto& range) {
       std::vector<std::int32_t> killer, cand;
-      std::vector<double> cand_x, cand_y, cand_z;
+      std::vector<double> cand_x, cand_y, cand_z, hit_d2;
+      std::vector<std::uint32_t> hits;
       std::vector<char> changed;
       for (std::size_t k = range.begin(); k != range.end(); ++k) {
         const std::size_t c = active[k];
@@ -405,18 +437,19 @@ class Engine {
           cand_x[q] = v.x, cand_y[q] = v.y, cand_z[q] = v.z;
         }
         const std::size_t m = cand.size();
+        hits.resize(m), hit_d2.resize(m);
         for (std::size_t j = 0; j < n; ++j) {
           const double sx = x[j], sy = y[j], sz = z[j];
           const double reach = std::max(dk2[j], std::min(di2[j], best_d2[j]));
           double nearest = best_d2[j], kill_d2 = kInfinity;
           std::int32_t nearest_node = best[j], kill_node = -1;
-          for (std::size_t q = 0; q < m; ++q) {
-            const double dx = sx - cand_x[q], dy = sy - cand_y[q], dz = sz - cand_z[q];
-            const double d2 = dx * dx + dy * dy + dz * dz;
-            if (d2 < reach) {
-              if (d2 < dk2[j] && d2 < kill_d2) kill_d2 = d2, kill_node = cand[q];
-              if (d2 < di2[j] && d2 < nearest) nearest = d2, nearest_node = cand[q];
-            }
+          const std::size_t found = within_reach(cand_x.data(), cand_y.data(), cand_z.data(), m, sx, sy, sz, reach,
+                                                 hits.data(), hit_d2.data());
+          for (std::size_t h = 0; h < found; ++h) {
+            const double d2 = hit_d2[h];
+            const std::int32_t node = cand[hits[h]];
+            if (d2 < dk2[j] && d2 < kill_d2) kill_d2 = d2, kill_node = node;
+            if (d2 < di2[j] && d2 < nearest) nearest = d2, nearest_node = node;
           }
           killer[j] = kill_node;
           if (nearest_node != best[j]) {
