@@ -10,6 +10,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cstring>
@@ -151,26 +152,40 @@ class Engine {
     pts_.resize(n), di2_.resize(n), dk2_.resize(n);
     alive_.resize(n, 1), assoc_.resize(n, -1), best_a_.resize(n, -1), best_a_d2_.resize(n, kInfinity);
     best_t_.resize(n, -1), best_t_d2_.resize(n, kInfinity);
-    for (std::size_t i = from; i < n; ++i) {
-      pts_[i].x = cloud_.positions[i].x;
-      pts_[i].y = cloud_.positions[i].y;
-      pts_[i].z = cloud_.positions[i].z;
-      const double di = rules::influence_of(cloud_, i, s_), dk = rules::kill_of(cloud_, i, s_);
-      di2_[i] = di * di;
-      dk2_[i] = dk * dk;
-      pts_[i].w = cloud_.weight[i];
-      max_reach_ = std::max(max_reach_, di);
-    }
+    max_reach_ = std::max(max_reach_, tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(from, n, 8192), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& range, double reach) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            pts_[i] = {cloud_.positions[i].x, cloud_.positions[i].y, cloud_.positions[i].z, cloud_.weight[i]};
+            const double di = rules::influence_of(cloud_, i, s_), dk = rules::kill_of(cloud_, i, s_);
+            di2_[i] = di * di;
+            dk2_[i] = dk * dk;
+            reach = std::max(reach, di);
+          }
+          return reach;
+        },
+        [](double a, double b) { return std::max(a, b); }));
     live_ += n - from;
   }
 
   void build_cells() {
-    Vec3d lo(kInfinity), hi(-kInfinity);
-    for (std::size_t i = 0; i < pts_.size(); ++i) {
-      if (!alive_[i]) continue;
-      lo = Vec3d(std::min(lo.x, pts_[i].x), std::min(lo.y, pts_[i].y), std::min(lo.z, pts_[i].z));
-      hi = Vec3d(std::max(hi.x, pts_[i].x), std::max(hi.y, pts_[i].y), std::max(hi.z, pts_[i].z));
-    }
+    using Box = std::pair<Vec3d, Vec3d>;
+    const Box box = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, pts_.size(), 8192), Box(Vec3d(kInfinity), Vec3d(-kInfinity)),
+        [&](const tbb::blocked_range<std::size_t>& range, Box b) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) {
+            if (!alive_[i]) continue;
+            const Vec3d p(pts_[i].x, pts_[i].y, pts_[i].z);
+            b.first = Vec3d(std::min(b.first.x, p.x), std::min(b.first.y, p.y), std::min(b.first.z, p.z));
+            b.second = Vec3d(std::max(b.second.x, p.x), std::max(b.second.y, p.y), std::max(b.second.z, p.z));
+          }
+          return b;
+        },
+        [](const Box& a, const Box& b) {
+          return Box(Vec3d(std::min(a.first.x, b.first.x), std::min(a.first.y, b.first.y), std::min(a.first.z, b.first.z)),
+                     Vec3d(std::max(a.second.x, b.second.x), std::max(a.second.y, b.second.y), std::max(a.second.z, b.second.z)));
+        });
+    Vec3d lo = box.first, hi = box.second;
     if (!(lo.x <= hi.x)) lo = hi = Vec3d(0.0);
     // One influence radius (measured fastest: finer cells cost more in bookkeeping than they save
     // in distance tests), coarser only when the grid would hold far more cells than points.
@@ -185,9 +200,13 @@ class Engine {
     cell_start_.assign(cells + 1, 0);
     cell_live_.assign(cells, 0);
     std::vector<std::uint32_t> cell_of(pts_.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts_.size(), 8192), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        cell_of[i] = static_cast<std::uint32_t>(cell_index(point_cell(pts_[i].x, pts_[i].y, pts_[i].z)));
+      }
+    });
     for (std::size_t i = 0; i < pts_.size(); ++i) {
       if (!alive_[i]) continue;
-      cell_of[i] = static_cast<std::uint32_t>(cell_index(point_cell(pts_[i].x, pts_[i].y, pts_[i].z)));
       cell_live_[cell_of[i]]++;
     }
     for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] = cell_start_[c] + cell_live_[c];
