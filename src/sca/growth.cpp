@@ -261,13 +261,18 @@ class Engine {
     // entries (dead points, points that moved on) go, the tail is sorted and merged in.
     // A dead point's association is -1, so one read tells both.
     auto stale = [&](std::int32_t p) { return assoc_[static_cast<std::size_t>(p)] != node; };
-    const auto middle = std::remove_if(m.begin(), m.begin() + sorted, stale);
-    const auto tail_end = std::remove_if(m.begin() + sorted, m.end(), stale);
-    const auto head = middle - m.begin();
-    std::copy(m.begin() + sorted, tail_end, middle);
-    m.resize(static_cast<std::size_t>(head + (tail_end - (m.begin() + sorted))));
-    std::sort(m.begin() + head, m.end());
-    std::inplace_merge(m.begin(), m.begin() + head, m.end());
+    thread_local std::vector<std::int32_t> head, tail;
+    head.clear();
+    tail.clear();
+    for (std::uint32_t k = 0; k < sorted; ++k) {
+      if (!stale(m[k])) head.push_back(m[k]);
+    }
+    for (std::size_t k = sorted; k < m.size(); ++k) {
+      if (!stale(m[k])) tail.push_back(m[k]);
+    }
+    std::sort(tail.begin(), tail.end());
+    m.resize(head.size() + tail.size());
+    std::merge(head.begin(), head.end(), tail.begin(), tail.end(), m.begin());
     m.erase(std::unique(m.begin(), m.end()), m.end());
     sorted = static_cast<std::uint32_t>(m.size());
     attracted_[static_cast<std::size_t>(node)] = 0;
