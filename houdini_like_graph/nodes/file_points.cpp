@@ -15,9 +15,7 @@ NodeSpec declare_file_points() {
                  .with_extensions({".ply", ".xyz", ".txt"}));
   cloud_params(spec, "default ");
   spec.cooks([](CookContext& c) -> DataPtr {
-    const sampling::CloudSettings s = cloud_settings(c);
-    io::PointDefaults defaults{s.influence_radius, s.kill_distance, s.weight, s.leaf_chance, s.cloud};
-    io::PointCloud points = io::read_point_file(c.path("path"), defaults);
+    io::PointCloud points = io::read_point_file(c.path("path"), cloud_settings(c));
     if (points.size() > c.limits().max_points) c.fail("the file has more points than the budget (--max-points)", "path");
     return std::make_shared<PointsData>(std::move(points));
   });

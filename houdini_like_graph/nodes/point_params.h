@@ -19,8 +19,8 @@ inline NodeSpec& cloud_params(NodeSpec& spec, const char* what) {
       .param(param::integer("cloud", 0, prefix + "cloud id, kept through merges").at_least(0).at_most(1000000));
 }
 
-inline sampling::CloudSettings cloud_settings(const CookContext& c) {
-  sampling::CloudSettings s;
+inline io::PointAttributes cloud_settings(const CookContext& c) {
+  io::PointAttributes s;
   s.influence_radius = static_cast<float>(c.number("influence_radius"));
   s.kill_distance = static_cast<float>(c.number("kill_distance"));
   s.weight = static_cast<float>(c.number("weight"));

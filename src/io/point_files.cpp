@@ -37,7 +37,7 @@ bool read_attribute(const PointSet& set, const std::string& name, std::vector<Ou
 
 }  // namespace
 
-PointCloud read_point_file(const fs::path& path, const PointDefaults& defaults) {
+PointCloud read_point_file(const fs::path& path, const PointAttributes& defaults) {
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
   std::error_code ec;

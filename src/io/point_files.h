@@ -8,18 +8,10 @@
 
 namespace scatree::io {
 
-// Defaults for the attributes a file lacks.
-struct PointDefaults {
-  float influence_radius = 0.0f;
-  float kill_distance = 0.0f;
-  float weight = 1.0f;
-  float leaf_chance = 0.0f;
-  std::int32_t cloud = 0;
-};
-
 // Reads .ply (binary or ASCII) or .xyz/.txt ("x y z" per line). Throws RuntimeError naming the
 // file for unreadable, empty or non-finite input.
-PointCloud read_point_file(const std::filesystem::path& path, const PointDefaults& defaults);
+// `defaults` fill in the attributes the file lacks.
+PointCloud read_point_file(const std::filesystem::path& path, const PointAttributes& defaults);
 
 // Writes binary PLY: x y z and every attribute, through a temporary file renamed into place.
 void write_point_ply(const PointCloud& points, const std::filesystem::path& path);

@@ -11,6 +11,15 @@
 
 namespace scatree::io {
 
+// The settings one point carries; a cloud made by one node stamps the same on all its points.
+struct PointAttributes {
+  float influence_radius = 0.4f;
+  float kill_distance = 0.06f;
+  float weight = 1.0f;
+  float leaf_chance = 0.0f;
+  std::int32_t cloud = 0;
+};
+
 struct PointCloud {
   std::vector<Vec3f> positions;           // world units
   std::vector<float> influence_radius;    // d_i, world units
@@ -22,6 +31,9 @@ struct PointCloud {
   std::size_t size() const { return positions.size(); }
   void reserve(std::size_t n);
   void push_back(const Vec3f& p, float influence, float kill, float w, float leaf, std::int32_t cloud_id);
+  void push_back(const Vec3f& p, const PointAttributes& a) {
+    push_back(p, a.influence_radius, a.kill_distance, a.weight, a.leaf_chance, a.cloud);
+  }
   void append(const PointCloud& other);
   // Throws RuntimeError naming the first point with a non-finite value or mismatched arrays.
   void validate() const;

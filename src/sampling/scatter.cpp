@@ -193,8 +193,7 @@ io::PointCloud scatter(const volume::LevelSet& level_set, const ScatterSettings&
     if (empty_batches > 8) throw RuntimeError("the level set's inside is too thin to scatter points in");
   }
   points.reserve(count);
-  const CloudSettings& c = settings.cloud;
-  for (const Vec3f& p : kept) points.push_back(p, c.influence_radius, c.kill_distance, c.weight, c.leaf_chance, c.cloud);
+  for (const Vec3f& p : kept) points.push_back(p, settings.cloud);
   return points;
 }
 

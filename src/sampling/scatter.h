@@ -11,15 +11,6 @@ namespace scatree::sampling {
 
 enum class ScatterMode { kVolume, kSurface };
 
-// What every point of one cloud carries (see io::PointCloud).
-struct CloudSettings {
-  float influence_radius = 0.4f;
-  float kill_distance = 0.06f;
-  float weight = 1.0f;
-  float leaf_chance = 0.0f;
-  std::int32_t cloud = 0;
-};
-
 struct ScatterSettings {
   ScatterMode mode = ScatterMode::kVolume;
   std::uint64_t count = 0;   // exact number of points, or 0 to use density
@@ -27,7 +18,7 @@ struct ScatterSettings {
   double thickness = 0.1;    // surface mode: depth of the shell under the surface, world units
   double min_spacing = 0.0;  // world units; 0 for plain uniform sampling
   std::uint64_t max_points = 100'000'000ULL;
-  CloudSettings cloud;
+  io::PointAttributes cloud;  // what every point of this cloud carries
 };
 
 // Deterministic for a given `seed` whatever the thread count. Throws RuntimeError for an empty
