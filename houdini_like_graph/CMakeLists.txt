@@ -21,6 +21,7 @@ add_library(scatree_nodes OBJECT
   nodes/file_points.cpp
   nodes/merge.cpp
   nodes/null.cpp
+  nodes/pipe_radii.cpp
   nodes/rop_geometry.cpp
   nodes/rop_skeleton.cpp
   nodes/rop_vdb.cpp

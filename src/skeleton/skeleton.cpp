@@ -156,3 +156,37 @@ Skeleton prune(const Skeleton& input, double min_length, int passes) {
 }
 
 }  // namespace scatree::skeleton
+
+namespace scatree::skeleton {
+
+Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings) {
+  Skeleton out = input;
+  const std::size_t n = out.size();
+  std::vector<double> power(n, 0.0);  // sum of children's r^e
+  std::vector<char> has_child(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (out.parent[i] >= 0) has_child[static_cast<std::size_t>(out.parent[i])] = 1;
+  }
+  const double e = settings.exponent;
+  std::vector<double> radius(n, 0.0);
+  // Children come after their parents, so one backward pass sees every child first.
+  for (std::size_t k = n; k-- > 0;) {
+    radius[k] = has_child[k] ? std::pow(power[k], 1.0 / e) : settings.tip_radius;
+    if (out.parent[k] >= 0) power[static_cast<std::size_t>(out.parent[k])] += std::pow(radius[k], e);
+  }
+  if (settings.root_radius > 0) {
+    std::vector<double> scale(static_cast<std::size_t>(std::max(out.trees, 1)), 1.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (out.parent[i] < 0 && radius[i] > 0) scale[static_cast<std::size_t>(out.tree[i])] = settings.root_radius / radius[i];
+    }
+    for (std::size_t i = 0; i < n; ++i) radius[i] *= scale[static_cast<std::size_t>(out.tree[i])];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    double r = std::max(radius[i], settings.min_radius);
+    if (settings.max_radius > 0) r = std::min(r, settings.max_radius);
+    out.radius[i] = static_cast<float>(r);
+  }
+  return out;
+}
+
+}  // namespace scatree::skeleton

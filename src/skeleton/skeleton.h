@@ -53,3 +53,19 @@ Skeleton smooth(const Skeleton& input, int iterations, double strength);
 Skeleton prune(const Skeleton& input, double min_length, int passes);
 
 }  // namespace scatree::skeleton
+
+namespace scatree::skeleton {
+
+struct PipeSettings {
+  double tip_radius = 0.004;   // world units
+  double exponent = 2.4;       // e in r_parent^e = sum of r_child^e
+  double root_radius = 0.0;    // > 0: each tree scaled so that its root has this radius
+  double min_radius = 0.0;     // clamps, applied last
+  double max_radius = 0.0;     // 0: no upper clamp
+};
+
+// Pipe-model radii (Shinozaki et al.): tips get tip_radius, every other node the e-norm of its
+// children's radii. Returns a copy with `radius` filled in.
+Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings);
+
+}  // namespace scatree::skeleton

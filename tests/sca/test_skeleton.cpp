@@ -91,3 +91,34 @@ TEST_F(SkeletonFiles, PlyHoldsParentsRadiiAndEdgesAndObjHoldsPolylines) {
   EXPECT_EQ(segments, 13u);
   EXPECT_EQ(lines, 5u);  // root..5, 5..6, 6..10, 5..11, 6..13
 }
+
+TEST(PipeRadii, ParentsCarryTheENormOfTheirChildren) {
+  // A fork: root 0 -> 1 -> {2, 3}; 3 -> 4.
+  skeleton::Skeleton s;
+  s.add_node(Vec3d(0, 0, 0), -1, false, 0, 0);
+  s.add_node(Vec3d(0, 1, 0), 0, false, 0, 1);
+  s.add_node(Vec3d(-1, 2, 0), 1, false, 0, 2);
+  s.add_node(Vec3d(1, 2, 0), 1, false, 0, 2);
+  s.add_node(Vec3d(1, 3, 0), 3, false, 0, 3);
+  s.trees = 1;
+  skeleton::PipeSettings p;
+  p.tip_radius = 0.01;
+  p.exponent = 2.5;
+  const skeleton::Skeleton r = skeleton::pipe_radii(s, p);
+  const double fork = std::pow(2 * std::pow(0.01, 2.5), 1 / 2.5);
+  EXPECT_FLOAT_EQ(r.radius[2], 0.01f);
+  EXPECT_FLOAT_EQ(r.radius[4], 0.01f);
+  EXPECT_FLOAT_EQ(r.radius[3], 0.01f);  // one child: the same radius
+  EXPECT_FLOAT_EQ(r.radius[1], static_cast<float>(fork));
+  EXPECT_FLOAT_EQ(r.radius[0], static_cast<float>(fork));
+  p.root_radius = 0.5;
+  const skeleton::Skeleton scaled = skeleton::pipe_radii(s, p);
+  EXPECT_FLOAT_EQ(scaled.radius[0], 0.5f);
+  EXPECT_FLOAT_EQ(scaled.radius[2], static_cast<float>(0.01 * 0.5 / fork));
+  p.root_radius = 0;
+  p.min_radius = 0.012;
+  p.max_radius = 0.0125;
+  const skeleton::Skeleton clamped = skeleton::pipe_radii(s, p);
+  EXPECT_FLOAT_EQ(clamped.radius[2], 0.012f);
+  EXPECT_FLOAT_EQ(clamped.radius[0], 0.0125f);
+}
