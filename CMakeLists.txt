@@ -43,6 +43,7 @@ add_subdirectory(src/meshing)
 add_subdirectory(src/sampling)
 add_subdirectory(src/skeleton)
 add_subdirectory(src/sca)
+add_subdirectory(src/tubes)
 add_subdirectory(houdini_like_graph)
 add_subdirectory(src/cli)
 

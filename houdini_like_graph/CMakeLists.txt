@@ -17,6 +17,7 @@ target_link_libraries(scatree_graph PUBLIC scatree_core scatree_io scatree_volum
 add_library(scatree_nodes OBJECT
   nodes/box.cpp
   nodes/cone.cpp
+  nodes/convert_vdb.cpp
   nodes/file_mesh.cpp
   nodes/file_points.cpp
   nodes/merge.cpp
@@ -35,7 +36,8 @@ add_library(scatree_nodes OBJECT
   nodes/transform.cpp
   nodes/vdb_combine.cpp
   nodes/vdb_from_polygons.cpp
+  nodes/vdb_from_skeleton.cpp
   nodes/vdb_reshape.cpp
   nodes/vdb_smooth_sdf.cpp
 )
-target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing scatree_sca scatree_skeleton)
+target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing scatree_sca scatree_skeleton scatree_tubes)

@@ -2,6 +2,7 @@
 
 #include "core/binary.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <istream>
@@ -11,11 +12,15 @@
 namespace scatree::io {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '1'};
+constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '2'};
 
 }  // namespace
 
 void validate_mesh(const Mesh& mesh) {
+  if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()) {
+    throw MeshError("the mesh has " + std::to_string(mesh.normals.size()) + " normals for " +
+                    std::to_string(mesh.positions.size()) + " vertices");
+  }
   if (mesh.positions.empty() || mesh.triangles.empty()) {
     throw MeshError("empty mesh: " + std::to_string(mesh.positions.size()) + " vertices and " +
                     std::to_string(mesh.triangles.size()) + " faces");
@@ -50,6 +55,15 @@ void transform_mesh(Mesh& mesh, const Mat44d& matrix) {
     matrix.multVecMatrix(Vec3d(p), q);
     p = Vec3f(q);
   }
+  if (!mesh.normals.empty()) {
+    // Normals transform by the inverse transpose, which keeps them perpendicular to the surface.
+    const Mat44d normal_matrix = matrix.inverse().transposed();
+    for (Vec3f& n : mesh.normals) {
+      Vec3d q;
+      normal_matrix.multDirMatrix(Vec3d(n), q);
+      n = Vec3f(q.normalized());
+    }
+  }
   if (matrix.determinant() < 0.0) {
     for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
   }
@@ -57,7 +71,10 @@ void transform_mesh(Mesh& mesh, const Mat44d& matrix) {
 
 Mesh merge_meshes(const std::vector<const Mesh*>& meshes) {
   Mesh out;
+  // Normals survive a merge only if every part has them.
+  const bool normals = std::all_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->normals.empty(); });
   for (const Mesh* mesh : meshes) {
+    if (normals) out.normals.insert(out.normals.end(), mesh->normals.begin(), mesh->normals.end());
     const auto offset = static_cast<std::uint32_t>(out.positions.size());
     out.positions.insert(out.positions.end(), mesh->positions.begin(), mesh->positions.end());
     for (const Triangle& t : mesh->triangles) {
@@ -71,6 +88,7 @@ void write_mesh_binary(const Mesh& mesh, std::ostream& out) {
   out.write(kMagic, sizeof(kMagic));
   write_array(out, mesh.positions);
   write_array(out, mesh.triangles);
+  write_array(out, mesh.normals);
 }
 
 Mesh read_mesh_binary(std::istream& in) {
@@ -80,6 +98,7 @@ Mesh read_mesh_binary(std::istream& in) {
   Mesh mesh;
   read_array(in, mesh.positions, "mesh data");
   read_array(in, mesh.triangles, "mesh data");
+  read_array(in, mesh.normals, "mesh data");
   return mesh;
 }
 

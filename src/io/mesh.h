@@ -17,6 +17,7 @@ using Triangle = std::array<std::uint32_t, 3>;
 struct Mesh {
   std::vector<Vec3f> positions;
   std::vector<Triangle> triangles;
+  std::vector<Vec3f> normals;  // per vertex, unit length; empty when the mesh has none
 };
 
 // A mesh that cannot be used: empty, non-finite, indices out of range, nothing but zero-area faces.

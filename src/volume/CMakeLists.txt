@@ -3,6 +3,7 @@
 add_library(scatree_volume STATIC
   distance_sampler.cpp
   level_set.cpp
+  level_set_to_mesh.cpp
   mesh_to_volume.cpp
   operations.cpp
   primitives.cpp

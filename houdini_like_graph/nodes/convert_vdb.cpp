@@ -1,0 +1,30 @@
+// convert_vdb: level set -> triangle mesh.
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/registry.h"
+#include "volume/level_set_to_mesh.h"
+
+namespace scatree::graph {
+namespace {
+
+NodeSpec declare_convert_vdb() {
+  return NodeSpec("convert_vdb",
+                  "Meshes a level set's surface with OpenVDB's volumeToMesh: triangles wound counter-clockwise seen from "
+                  "outside, quads split along their shorter diagonal, normals from the distance field's gradient.")
+      .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
+      .outputs(DataKind::kMesh)
+      .param(param::number("isovalue", 0.0, "the distance whose surface is meshed; positive grows the mesh")
+                 .at_least(-1e3).at_most(1e3).in("world units"))
+      .param(param::number("adaptivity", 0.0, "0 keeps every voxel's faces; towards 1, flat areas merge into fewer faces")
+                 .at_least(0).at_most(1))
+      .cooks([](CookContext& c) -> DataPtr {
+        volume::MeshingSettings s;
+        s.isovalue = c.number("isovalue");
+        s.adaptivity = c.number("adaptivity");
+        return std::make_shared<MeshData>(volume::level_set_to_mesh(c.input_as<LevelSetData>(0).level_set(), s));
+      });
+}
+
+}  // namespace
+}  // namespace scatree::graph
+
+SCATREE_REGISTER_NODE(scatree::graph::declare_convert_vdb)

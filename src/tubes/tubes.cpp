@@ -1,0 +1,195 @@
+#include "tubes/tubes.h"
+
+#include <openvdb/tools/SignedFloodFill.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "volume/level_set_grid.h"
+
+namespace scatree::tubes {
+namespace {
+
+constexpr int kBlock = 8;
+
+struct Segment {
+  Vec3d a, b;
+  double ra, rb;
+};
+
+// Polynomial smooth minimum (Quilez): equal to min(a, b) once they differ by k or more, and
+// below it (by at most k/4) where both are close: a collar of radius about k.
+double smooth_min(double a, double b, double k) {
+  const double h = std::max(k - std::fabs(a - b), 0.0) / k;
+  return std::min(a, b) - h * h * k * 0.25;
+}
+
+}  // namespace
+
+double round_cone_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double ra, double rb) {
+  // After Inigo Quilez's exact round cone, with the case of one sphere inside the other.
+  const Vec3d ba = b - a;
+  const double l2 = ba ^ ba;
+  const double rr = ra - rb;
+  const double a2 = l2 - rr * rr;
+  if (a2 <= 0.0 || l2 <= 0.0) return std::min((p - a).length() - ra, (p - b).length() - rb);
+  const double il2 = 1.0 / l2;
+  const Vec3d pa = p - a;
+  const double y = pa ^ ba;
+  const double z = y - l2;
+  const Vec3d w = pa * l2 - ba * y;
+  const double x2 = w ^ w;
+  const double y2 = y * y * l2;
+  const double z2 = z * z * l2;
+  const double k = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr * x2;
+  if ((z > 0 ? 1.0 : z < 0 ? -1.0 : 0.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - rb;
+  if ((y > 0 ? 1.0 : y < 0 ? -1.0 : 0.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - ra;
+  return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - ra;
+}
+
+volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const TubeSettings& settings, TubeReport* report) {
+  volume::ensure_openvdb();
+  if (tree.size() == 0) throw RuntimeError("the skeleton has no nodes");
+  double thinnest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    const Vec3d& p = tree.positions[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      throw RuntimeError("skeleton node " + std::to_string(i) + " has a non-finite position");
+    }
+    if (!(tree.radius[i] > 0.0f) || !std::isfinite(tree.radius[i])) {
+      throw RuntimeError("skeleton node " + std::to_string(i) + " has radius " + std::to_string(tree.radius[i]) +
+                         ", expected a radius > 0 (run pipe_radii first)");
+    }
+    thinnest = std::min(thinnest, static_cast<double>(tree.radius[i]));
+  }
+  volume::GridSpec grid = settings.grid;
+  if (!(grid.voxel_size > 0)) grid.voxel_size = thinnest / 1.6;
+  const double vs = grid.voxel_size;
+  const float background = static_cast<float>(grid.half_width * vs);
+  const double floor_radius = settings.min_twig_voxels * vs;
+
+  std::vector<double> radius(tree.size());
+  std::size_t clamped = 0;
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    radius[i] = std::max(static_cast<double>(tree.radius[i]), floor_radius);
+    clamped += radius[i] > tree.radius[i];
+  }
+  std::vector<int> child_count(tree.size(), 0);
+  for (std::int32_t p : tree.parent) {
+    if (p >= 0) child_count[static_cast<std::size_t>(p)]++;
+  }
+  // Segment i runs from node i's parent to node i (a lone root: a ball). Two segments blend when
+  // they meet at a branching node: one ends where the other starts, or both start there.
+  auto meet_at_fork = [&](std::size_t i, std::size_t j) {
+    const std::int32_t pi = tree.parent[i], pj = tree.parent[j];
+    if (pj == static_cast<std::int32_t>(i)) return child_count[i] > 1;
+    if (pi == static_cast<std::int32_t>(j)) return child_count[j] > 1;
+    return pi >= 0 && pi == pj;
+  };
+  const double fillet = settings.fillet;
+  std::vector<Segment> segments;
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    const std::int32_t p = tree.parent[i];
+    if (p >= 0) {
+      segments.push_back({tree.positions[static_cast<std::size_t>(p)], tree.positions[i], radius[static_cast<std::size_t>(p)], radius[i]});
+    } else {
+      segments.push_back({tree.positions[i], tree.positions[i], radius[i], radius[i]});
+    }
+  }
+  Vec3d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    lo = Vec3d(std::min(lo.x, tree.positions[i].x - radius[i]), std::min(lo.y, tree.positions[i].y - radius[i]),
+               std::min(lo.z, tree.positions[i].z - radius[i]));
+    hi = Vec3d(std::max(hi.x, tree.positions[i].x + radius[i]), std::max(hi.y, tree.positions[i].y + radius[i]),
+               std::max(hi.z, tree.positions[i].z + radius[i]));
+  }
+  const double pad = background + 2 * vs;
+  volume::check_voxel_budget((hi.x - lo.x + 2 * pad) / vs, (hi.y - lo.y + 2 * pad) / vs, (hi.z - lo.z + 2 * pad) / vs,
+                             grid.max_voxels, "the skeleton's level set");
+
+  // Segments bucketed by the 8^3 blocks their band touches; each block is then one task.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> touches;
+  auto block_of = [&](double x) { return static_cast<std::int64_t>(std::floor(x / vs)) >> 3; };
+  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return (static_cast<std::uint64_t>(x + (1 << 20)) << 42) | (static_cast<std::uint64_t>(y + (1 << 20)) << 21) |
+           static_cast<std::uint64_t>(z + (1 << 20));
+  };
+  const double block_reach = std::sqrt(3.0) * (kBlock / 2.0) * vs + background;
+  for (std::uint32_t s = 0; s < segments.size(); ++s) {
+    const Segment& g = segments[s];
+    const double r = std::max(g.ra, g.rb) + background;
+    const Vec3d smin(std::min(g.a.x, g.b.x) - r, std::min(g.a.y, g.b.y) - r, std::min(g.a.z, g.b.z) - r);
+    const Vec3d smax(std::max(g.a.x, g.b.x) + r, std::max(g.a.y, g.b.y) + r, std::max(g.a.z, g.b.z) + r);
+    for (std::int64_t bx = block_of(smin.x); bx <= block_of(smax.x); ++bx)
+      for (std::int64_t by = block_of(smin.y); by <= block_of(smax.y); ++by)
+        for (std::int64_t bz = block_of(smin.z); bz <= block_of(smax.z); ++bz) {
+          const Vec3d centre((bx * kBlock + kBlock / 2.0 - 0.5) * vs, (by * kBlock + kBlock / 2.0 - 0.5) * vs,
+                             (bz * kBlock + kBlock / 2.0 - 0.5) * vs);
+          if (std::fabs(round_cone_distance(centre, g.a, g.b, g.ra, g.rb)) > block_reach) continue;
+          touches.emplace_back(key(bx, by, bz), s);
+        }
+  }
+  std::sort(touches.begin(), touches.end());
+  std::vector<std::size_t> starts;
+  for (std::size_t k = 0; k < touches.size(); ++k) {
+    if (k == 0 || touches[k].first != touches[k - 1].first) starts.push_back(k);
+  }
+  starts.push_back(touches.size());
+
+  tbb::enumerable_thread_specific<openvdb::FloatTree> trees(background);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 16), [&](const auto& range) {
+    throw_if_interrupted();
+    openvdb::FloatTree& local = trees.local();
+    openvdb::tree::ValueAccessor<openvdb::FloatTree> accessor(local);
+    for (std::size_t b = range.begin(); b != range.end(); ++b) {
+      const std::uint64_t k = touches[starts[b]].first;
+      const int bx = static_cast<int>(static_cast<std::int64_t>(k >> 42) - (1 << 20));
+      const int by = static_cast<int>(static_cast<std::int64_t>((k >> 21) & 0x1FFFFF) - (1 << 20));
+      const int bz = static_cast<int>(static_cast<std::int64_t>(k & 0x1FFFFF) - (1 << 20));
+      for (int i = 0; i < kBlock; ++i)
+        for (int j = 0; j < kBlock; ++j)
+          for (int l = 0; l < kBlock; ++l) {
+            const openvdb::Coord ijk(bx * kBlock + i, by * kBlock + j, bz * kBlock + l);
+            const Vec3d p(ijk.x() * vs, ijk.y() * vs, ijk.z() * vs);
+            // The nearest two segments; a fork blends them.
+            double d = std::numeric_limits<double>::infinity(), second = d;
+            std::uint32_t nearest = 0, next = 0;
+            for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) {
+              const std::uint32_t id = touches[t].second;
+              const Segment& g = segments[id];
+              const double e = round_cone_distance(p, g.a, g.b, g.ra, g.rb);
+              if (e < d) {
+                second = d, next = nearest;
+                d = e, nearest = id;
+              } else if (e < second) {
+                second = e, next = id;
+              }
+            }
+            if (fillet > 0 && second < d + fillet && meet_at_fork(nearest, next)) d = smooth_min(d, second, fillet);
+            if (std::fabs(d) < background) accessor.setValue(ijk, static_cast<float>(d));
+          }
+    }
+  });
+  throw_if_interrupted();
+  auto result = openvdb::FloatGrid::create(background);
+  result->setTransform(openvdb::math::Transform::createLinearTransform(vs));
+  result->setGridClass(openvdb::GRID_LEVEL_SET);
+  // Leaves of different tasks are disjoint, so the merge order does not change the result.
+  for (auto& local : trees) result->tree().merge(local, openvdb::MERGE_ACTIVE_STATES);
+  openvdb::tools::signedFloodFill(result->tree());
+  volume::LevelSet level_set = volume::wrap(result);
+  if (report) {
+    report->segments = segments.size();
+    report->clamped_nodes = clamped;
+    report->voxel_size = vs;
+  }
+  return level_set;
+}
+
+}  // namespace scatree::tubes

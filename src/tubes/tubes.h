@@ -1,0 +1,37 @@
+// Skeleton -> level set: each segment a tapered round cone (the spheres at its two nodes and the
+// cone tangent to both), its exact signed distance written into a narrow band, the union taken
+// by minimum. Consecutive segments share their joint sphere, so the surface has no gaps.
+// OpenVDB 10 has no LevelSetTubes.h (it arrived in 12.1), hence this voxelizer.
+#pragma once
+
+#include <cstddef>
+
+#include "skeleton/skeleton.h"
+#include "volume/level_set.h"
+
+namespace scatree::tubes {
+
+struct TubeSettings {
+  volume::GridSpec grid;        // voxel_size <= 0: automatic, the thinnest radius / 1.6
+  // World units; > 0 blends the segments that meet at a branching node (parent and children, and
+  // the children with each other) by a smooth minimum, a collar instead of a crease. Segments along
+  // an unbranched run are never blended, so joints there stay exact.
+  double fillet = 0.0;
+  double min_twig_voxels = 0.75;  // no radius below this many voxels, so no twig vanishes
+};
+
+struct TubeReport {
+  std::size_t segments = 0;
+  std::size_t clamped_nodes = 0;  // radii raised to the min_twig_voxels floor
+  double voxel_size = 0.0;
+};
+
+// Throws RuntimeError for an empty skeleton, a non-finite position, a radius <= 0 (naming the
+// node), or a grid over the voxel budget (before allocating).
+volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& skeleton, const TubeSettings& settings,
+                                       TubeReport* report = nullptr);
+
+// The exact signed distance to the round cone of spheres (a, ra) and (b, rb).
+double round_cone_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double ra, double rb);
+
+}  // namespace scatree::tubes

@@ -1,0 +1,206 @@
+// Skeleton -> level set -> mesh, checked against independent answers: analytic volumes, the
+// distance to a union of spheres swept along each segment (computed here, not by the voxelizer's
+// formula), and mesh topology counted edge by edge.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "core/error.h"
+#include "core/random.h"
+#include "skeleton/skeleton.h"
+#include "tubes/tubes.h"
+#include "volume/level_set_to_mesh.h"
+#include "volume/shapes.h"
+
+using namespace scatree;
+
+namespace {
+
+// Outside a round cone, its distance is the smallest over t of |p - c(t)| - r(t): the round cone
+// is the union of the spheres swept along the segment, and |p - c(t)| - r(t) is convex in t.
+double swept_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double ra, double rb) {
+  auto f = [&](double t) { return (p - (a + (b - a) * t)).length() - (ra + (rb - ra) * t); };
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 100; ++k) {
+    const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+    (f(m1) < f(m2) ? hi : lo) = f(m1) < f(m2) ? m2 : m1;
+  }
+  return std::min({f(0), f(1), f((lo + hi) / 2)});
+}
+
+double tree_distance(const skeleton::Skeleton& s, const Vec3d& p) {
+  double d = 1e300;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const std::int32_t up = s.parent[i];
+    if (up < 0) continue;
+    d = std::min(d, swept_distance(p, s.positions[static_cast<std::size_t>(up)], s.positions[i],
+                                   s.radius[static_cast<std::size_t>(up)], s.radius[i]));
+  }
+  return d;
+}
+
+// A small tree: a trunk that forks twice, radii by the pipe model.
+skeleton::Skeleton small_tree() {
+  skeleton::Skeleton s;
+  s.add_node(Vec3d(0, 0, 0), -1, false, 0, 0);
+  for (int i = 1; i <= 5; ++i) s.add_node(Vec3d(0.01 * i, 0.1 * i, 0), i - 1, false, 0, i);
+  for (int side : {-1, 1}) {
+    std::int32_t at = 5;
+    for (int i = 1; i <= 4; ++i) at = s.add_node(Vec3d(0.05 + side * 0.06 * i, 0.5 + 0.07 * i, 0.02 * i), at, false, 0, 5 + i);
+    std::int32_t twig = 7;
+    for (int i = 1; i <= 3; ++i) twig = s.add_node(Vec3d(side * 0.05, 0.7 + 0.05 * i, side * 0.06 * i), twig, false, 0, 8 + i);
+  }
+  s.trees = 1;
+  skeleton::PipeSettings pipe;
+  pipe.tip_radius = 0.01;
+  pipe.exponent = 2.5;
+  return skeleton::pipe_radii(s, pipe);
+}
+
+struct Topology {
+  std::size_t non_manifold_edges = 0;  // edges not in exactly two faces
+  std::size_t components = 0;
+};
+
+Topology topology(const io::Mesh& mesh) {
+  // Vertices welded by position (volumeToMesh shares them already; this does not rely on it).
+  std::map<std::array<float, 3>, std::uint32_t> weld;
+  std::vector<std::uint32_t> id(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const auto& p = mesh.positions[i];
+    id[i] = weld.emplace(std::array<float, 3>{p.x, p.y, p.z}, static_cast<std::uint32_t>(weld.size())).first->second;
+  }
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
+  std::vector<std::uint32_t> parent(weld.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<std::uint32_t(std::uint32_t)> root = [&](std::uint32_t v) { return parent[v] == v ? v : parent[v] = root(parent[v]); };
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = id[t[k]], b = id[t[(k + 1) % 3]];
+      edges[{std::min(a, b), std::max(a, b)}]++;
+      parent[root(a)] = root(b);
+    }
+  }
+  Topology out;
+  for (const auto& [edge, count] : edges) out.non_manifold_edges += count != 2;
+  for (std::uint32_t v = 0; v < parent.size(); ++v) out.components += root(v) == v;
+  return out;
+}
+
+}  // namespace
+
+TEST(Tubes, RoundConeDistanceIsExactOutsideAndSignedRightInside) {
+  RandomStream r(3, "cones");
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3d a(r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-1, 1)), b(r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-1, 1));
+    const double ra = r.uniform(0.05, 0.4), rb = r.uniform(0.05, 0.4);
+    const Vec3d p(r.uniform(-1.5, 1.5), r.uniform(-1.5, 1.5), r.uniform(-1.5, 1.5));
+    const double exact = tubes::round_cone_distance(p, a, b, ra, rb), swept = swept_distance(p, a, b, ra, rb);
+    if (swept > 0) {
+      ASSERT_NEAR(exact, swept, 1e-6) << k;
+    } else {
+      ASSERT_LT(exact, 1e-9) << k;
+    }
+  }
+}
+
+TEST(Tubes, CapsuleVolumeIsAnalytic) {
+  skeleton::Skeleton s;
+  s.add_node(Vec3d(0, 0, 0), -1, false, 0, 0);
+  s.add_node(Vec3d(0.3, 0.8, -0.2), 0, false, 0, 1);
+  s.radius = {0.1f, 0.1f};
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.01;
+  const double length = Vec3d(0.3, 0.8, -0.2).length();
+  const double want = M_PI * 0.01 * length + 4.0 / 3.0 * M_PI * 0.001;
+  EXPECT_NEAR(tubes::skeleton_to_level_set(s, settings).volume() / want, 1.0, 0.01);
+}
+
+TEST(Tubes, TheTreeMeshIsClosedOneOutwardPieceNearTheExactSurface) {
+  const skeleton::Skeleton tree = small_tree();
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.004;
+  tubes::TubeReport report;
+  const volume::LevelSet level_set = tubes::skeleton_to_level_set(tree, settings, &report);
+  EXPECT_EQ(report.segments, tree.size());
+  const io::Mesh mesh = volume::level_set_to_mesh(level_set, {});
+  const Topology topo = topology(mesh);
+  EXPECT_EQ(topo.non_manifold_edges, 0u);
+  EXPECT_EQ(topo.components, 1u);
+  EXPECT_GT(test::signed_volume(mesh), 0.0);
+  // Vertices lie on the exact union of round cones to within a quarter voxel (p99).
+  std::vector<double> error;
+  for (std::size_t i = 0; i < mesh.positions.size(); i += 3) error.push_back(std::fabs(tree_distance(tree, Vec3d(mesh.positions[i]))));
+  std::sort(error.begin(), error.end());
+  EXPECT_LT(error[error.size() * 99 / 100], 0.25 * settings.grid.voxel_size);
+  // Every node is inside the mesh (winding number computed on the mesh itself).
+  for (std::size_t i = 0; i < tree.size(); ++i) EXPECT_GT(test::winding_number(mesh, tree.positions[i]), 0.5) << i;
+  // Normals from the field's gradient agree with the faces' own outward normals.
+  ASSERT_EQ(mesh.normals.size(), mesh.positions.size());
+  std::vector<Vec3d> face_normals(mesh.positions.size(), Vec3d(0.0));
+  for (const auto& t : mesh.triangles) {
+    const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
+    const Vec3d n = (b - a) % (c - a);
+    for (int k = 0; k < 3; ++k) face_normals[t[k]] += n;
+  }
+  std::size_t agree = 0;
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) agree += (Vec3d(mesh.normals[i]) ^ face_normals[i].normalized()) > 0.8;
+  EXPECT_GT(agree, mesh.positions.size() * 99 / 100);
+}
+
+TEST(Tubes, ThinTwigsAreClampedNotLost) {
+  skeleton::Skeleton s = small_tree();
+  for (float& r : s.radius) r = 0.0005f;  // a tenth of a voxel
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.005;
+  tubes::TubeReport report;
+  const io::Mesh mesh = volume::level_set_to_mesh(tubes::skeleton_to_level_set(s, settings, &report), {});
+  EXPECT_EQ(report.clamped_nodes, s.size());
+  EXPECT_EQ(topology(mesh).components, 1u);
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_GT(test::winding_number(mesh, s.positions[i]), 0.5) << i;
+}
+
+TEST(Tubes, BadSkeletonsAndBudgetsAreRefused) {
+  skeleton::Skeleton s = small_tree();
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.004;
+  s.radius[3] = 0.0f;
+  try {
+    tubes::skeleton_to_level_set(s, settings);
+    FAIL();
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("skeleton node 3 has radius 0"), std::string::npos) << e.what();
+  }
+  s = small_tree();
+  s.positions[4].y = std::nan("");
+  EXPECT_THROW(tubes::skeleton_to_level_set(s, settings), RuntimeError);
+  s = small_tree();
+  settings.grid.voxel_size = 1e-6;
+  try {
+    tubes::skeleton_to_level_set(s, settings);
+    FAIL();
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("over the budget"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Tubes, FilletsAddCollarsAtForksOnlyAndKeepTheMeshClosed) {
+  const skeleton::Skeleton tree = small_tree();
+  tubes::TubeSettings plain;
+  plain.grid.voxel_size = 0.004;
+  tubes::TubeSettings collared = plain;
+  collared.fillet = 0.01;
+  const volume::LevelSet a = tubes::skeleton_to_level_set(tree, plain);
+  const volume::LevelSet b = tubes::skeleton_to_level_set(tree, collared);
+  EXPECT_GT(b.volume(), a.volume());
+  const io::Mesh mesh = volume::level_set_to_mesh(b, {});
+  const Topology topo = topology(mesh);
+  EXPECT_EQ(topo.non_manifold_edges, 0u);
+  EXPECT_EQ(topo.components, 1u);
+  // Away from the forks (nodes 5 and 7 in both arms' parents), the surface is untouched.
+  const Vec3d mid_trunk = (tree.positions[2] + tree.positions[3]) / 2.0 + Vec3d(0, 0, tree.radius[2]);
+  EXPECT_NEAR(volume::sample_distance(a, mid_trunk), volume::sample_distance(b, mid_trunk), 1e-6);
+}
