@@ -43,4 +43,4 @@ target_link_libraries(bench_growth PRIVATE scatree_sca benchmark::benchmark)
 set_target_properties(bench_growth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 scatree_test(test_tubes tubes/test_tubes.cpp)
-target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_volume scatree_skeleton scatree_io)
+target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_volume scatree_skeleton scatree_io scatree_meshing)

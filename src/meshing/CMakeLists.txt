@@ -1,5 +1,6 @@
 # Mesh clean-up, validation, decimation, UVs (CGAL).
 add_library(scatree_meshing STATIC
+  mesh_checks.cpp
   soup_repair.cpp
 )
-target_link_libraries(scatree_meshing PUBLIC scatree_io PRIVATE CGAL::CGAL)
+target_link_libraries(scatree_meshing PUBLIC scatree_io PRIVATE CGAL::CGAL TBB::tbb)

@@ -17,6 +17,7 @@ namespace scatree::tubes {
 namespace {
 
 constexpr int kBlock = 8;
+constexpr std::uint32_t kInteriorFlag = 0x80000000u;
 
 struct Segment {
   Vec3d a, b;
@@ -131,8 +132,12 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
         for (std::int64_t bz = block_of(smin.z); bz <= block_of(smax.z); ++bz) {
           const Vec3d centre((bx * kBlock + kBlock / 2.0 - 0.5) * vs, (by * kBlock + kBlock / 2.0 - 0.5) * vs,
                              (bz * kBlock + kBlock / 2.0 - 0.5) * vs);
-          if (std::fabs(round_cone_distance(centre, g.a, g.b, g.ra, g.rb)) > block_reach) continue;
-          touches.emplace_back(key(bx, by, bz), s);
+          // Farther out than the reach: no band voxel of this segment here. Deeper in: the whole
+          // block lies inside the tree, which the flood fill below takes care of; the block is
+          // then marked so that no other segment's outside values are written into it.
+          const double d = round_cone_distance(centre, g.a, g.b, g.ra, g.rb);
+          if (d > block_reach) continue;
+          touches.emplace_back(key(bx, by, bz), d < -block_reach ? (s | kInteriorFlag) : s);
         }
   }
   std::sort(touches.begin(), touches.end());
@@ -152,6 +157,9 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
       const int bx = static_cast<int>(static_cast<std::int64_t>(k >> 42) - (1 << 20));
       const int by = static_cast<int>(static_cast<std::int64_t>((k >> 21) & 0x1FFFFF) - (1 << 20));
       const int bz = static_cast<int>(static_cast<std::int64_t>(k & 0x1FFFFF) - (1 << 20));
+      bool interior = false;
+      for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) interior = interior || (touches[t].second & kInteriorFlag);
+      if (interior) continue;
       for (int i = 0; i < kBlock; ++i)
         for (int j = 0; j < kBlock; ++j)
           for (int l = 0; l < kBlock; ++l) {

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "meshing/mesh_checks.h"
 #include "skeleton/skeleton.h"
 #include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
@@ -131,6 +132,13 @@ TEST(Tubes, TheTreeMeshIsClosedOneOutwardPieceNearTheExactSurface) {
   EXPECT_EQ(topo.non_manifold_edges, 0u);
   EXPECT_EQ(topo.components, 1u);
   EXPECT_GT(test::signed_volume(mesh), 0.0);
+  // meshing::check_mesh says the same, adds vertex fans, genus and CGAL's self-intersection test.
+  const meshing::MeshReport checked = meshing::check_mesh(mesh, true);
+  EXPECT_TRUE(checked.closed_manifold());
+  EXPECT_EQ(checked.components, 1u);
+  EXPECT_EQ(checked.genus(), 0);
+  EXPECT_FALSE(checked.self_intersects);
+  EXPECT_NEAR(checked.volume, test::signed_volume(mesh), 1e-9);
   // Vertices lie on the exact union of round cones to within a quarter voxel (p99).
   std::vector<double> error;
   for (std::size_t i = 0; i < mesh.positions.size(); i += 3) error.push_back(std::fabs(tree_distance(tree, Vec3d(mesh.positions[i]))));
@@ -203,4 +211,25 @@ TEST(Tubes, FilletsAddCollarsAtForksOnlyAndKeepTheMeshClosed) {
   // Away from the forks (nodes 5 and 7 in both arms' parents), the surface is untouched.
   const Vec3d mid_trunk = (tree.positions[2] + tree.positions[3]) / 2.0 + Vec3d(0, 0, tree.radius[2]);
   EXPECT_NEAR(volume::sample_distance(a, mid_trunk), volume::sample_distance(b, mid_trunk), 1e-6);
+}
+
+TEST(MeshChecks, FindOpenEdgesNonManifoldEdgesPiecesAndGenus) {
+  const io::Mesh torus = test::torus_mesh(1.0, 0.3, 24, 12);
+  meshing::MeshReport r = meshing::check_mesh(torus, true);
+  EXPECT_TRUE(r.closed_manifold());
+  EXPECT_EQ(r.genus(), 1);
+  EXPECT_FALSE(r.self_intersects);
+  io::Mesh open = torus;
+  open.triangles.pop_back();
+  EXPECT_EQ(meshing::check_mesh(open, false).boundary_edges, 3u);
+  io::Mesh fin = torus;  // a third face on an existing edge
+  const auto& t = torus.triangles[0];
+  fin.positions.push_back(Vec3f(0, 5, 0));
+  fin.triangles.push_back({t[0], t[1], static_cast<std::uint32_t>(fin.positions.size() - 1)});
+  EXPECT_EQ(meshing::check_mesh(fin, false).non_manifold_edges, 1u);
+  const io::Mesh shifted = test::torus_mesh(1.0, 0.3, 24, 12, Vec3d(5, 0, 0));
+  const io::Mesh two = io::merge_meshes({&torus, &shifted});
+  EXPECT_EQ(meshing::check_mesh(two, false).components, 2u);
+  const io::Mesh crossing = test::torus_mesh(1.0, 0.3, 24, 12, Vec3d(0.5, 0, 0));
+  EXPECT_TRUE(meshing::check_mesh(io::merge_meshes({&torus, &crossing}), true).self_intersects);
 }
