@@ -44,3 +44,8 @@ set_target_properties(bench_growth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 
 scatree_test(test_tubes tubes/test_tubes.cpp)
 target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_volume scatree_skeleton scatree_io scatree_meshing)
+
+# Output files checked with Python libraries (installed into build/venv by tools/setup).
+add_test(NAME Usda.OpensInUsdAndMatchesTheObj
+         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_usda.py
+                 $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/usda_check)

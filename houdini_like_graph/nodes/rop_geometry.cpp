@@ -8,12 +8,13 @@ namespace scatree::graph {
 namespace {
 
 NodeSpec declare_rop_geometry() {
-  return NodeSpec("rop_geometry", "Writes its mesh to a file; the format follows the extension (.obj, .ply, .stl, .off). Points go to "
-                  "binary PLY, a vertex element with x y z and every per-point attribute.")
+  return NodeSpec("rop_geometry", "Writes its mesh to a file; the format follows the extension: .obj and .ply (with normals), .stl "
+                  "(binary, face normals), .off, or .usda (USD's text form, with normals). Points go to binary PLY, a "
+                  "vertex element with x y z and every per-point attribute.")
       .input("input", {DataKind::kMesh, DataKind::kPoints}, "the mesh, or points (PLY only, with their attributes)")
       .outputs(DataKind::kNone)
       .param(param::output_file("path", "$OUT/$OS.obj", "file to write, usually with $F4 for sequences; relative to $HIP")
-                 .with_extensions({".obj", ".ply", ".stl", ".off"}))
+                 .with_extensions(io::writable_mesh_extensions()))
       .cooks([](CookContext& c) -> DataPtr {
         const auto path = c.path("path");
         if (c.input(0)->kind() == DataKind::kPoints) {

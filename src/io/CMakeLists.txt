@@ -1,6 +1,7 @@
 add_library(scatree_io STATIC
   mesh.cpp
   mesh_files.cpp
+  mesh_writers.cpp
   point_files.cpp
   points.cpp
   skeleton_files.cpp

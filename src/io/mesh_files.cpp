@@ -129,29 +129,4 @@ Mesh read_mesh_file(const fs::path& path) {
   return mesh;
 }
 
-void write_mesh_file(const Mesh& mesh, const fs::path& path) {
-  const auto format = mesh_format_for(path);
-  if (!format) {
-    throw RuntimeError(path.string() + ": unknown mesh format '" + path.extension().string() +
-                       "', expected " + mesh_formats_text());
-  }
-  std::vector<Point> points;
-  std::vector<Polygon> polygons;
-  mesh_to_soup(mesh, points, polygons);
-
-  AtomicFile file(path);
-  const std::string temporary = file.temporary_path().string();
-  // Nine significant digits round-trip every float exactly.
-  const auto precision = CGAL::parameters::stream_precision(9);
-  bool written = false;
-  switch (*format) {
-    case MeshFormat::kObj: written = CGAL::IO::write_OBJ(temporary, points, polygons, precision); break;
-    case MeshFormat::kPly: written = CGAL::IO::write_PLY(temporary, points, polygons, precision); break;
-    case MeshFormat::kStl: written = CGAL::IO::write_STL(temporary, points, polygons, precision); break;
-    case MeshFormat::kOff: written = CGAL::IO::write_OFF(temporary, points, polygons, precision); break;
-  }
-  if (!written) throw RuntimeError(path.string() + ": cannot write " + format_name(*format) + " file");
-  file.commit();
-}
-
 }  // namespace scatree::io

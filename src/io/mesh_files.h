@@ -1,10 +1,13 @@
-// Mesh files: OBJ, PLY (ASCII or binary), STL (ASCII or binary) and OFF, read and written with
-// CGAL's stream support. The format comes from the file extension.
+// Mesh files. Reading: OBJ, PLY (ASCII or binary), STL (ASCII or binary) and OFF, with CGAL's
+// stream support. Writing: OBJ, binary PLY, binary STL, OFF and USDA (USD's text form, written
+// by hand since Debian has no USD library), with normals where the format holds them. The
+// format comes from the file extension.
 #pragma once
 
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "io/mesh.h"
 
@@ -21,7 +24,11 @@ std::string mesh_formats_text();
 // Throws RuntimeError (or MeshError) naming the file and what is wrong.
 Mesh read_mesh_file(const std::filesystem::path& path);
 
-// Writes through a temporary file that is renamed into place. PLY and STL are binary.
+// The extensions write_mesh_file takes, lower case with the dot.
+const std::vector<std::string>& writable_mesh_extensions();
+
+// Writes through a temporary file that is renamed into place. Numbers keep nine significant
+// digits, so every float comes back exactly.
 void write_mesh_file(const Mesh& mesh, const std::filesystem::path& path);
 
 }  // namespace scatree::io

@@ -86,7 +86,7 @@ TEST_F(Cli, GraphAndUsageErrorsExitWith2BeforeCooking) {
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_EQ(result.err, "error: " + path +
                             ":6: node 'out' (rop_geometry): parameter 'path': expected a file path ending in .obj, "
-                            ".ply, .stl or .off, got 'out/x.abc'\n");
+                            ".ply, .stl, .off or .usda, got 'out/x.abc'\n");
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   EXPECT_EQ(test::run_scatree({"run", simple_graph(), "--no-such-flag"}).exit_code, 2);
   EXPECT_EQ(test::run_scatree({"run", simple_graph(), "--frames", "9-3"}).exit_code, 2);
