@@ -1,6 +1,7 @@
 // convert_vdb: level set -> triangle mesh.
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
+#include "meshing/decimate.h"
 #include "volume/level_set_to_mesh.h"
 
 namespace scatree::graph {
@@ -16,11 +17,20 @@ NodeSpec declare_convert_vdb() {
                  .at_least(-1e3).at_most(1e3).in("world units"))
       .param(param::number("adaptivity", 0.0, "0 keeps every voxel's faces; towards 1, flat areas merge into fewer faces")
                  .at_least(0).at_most(1))
+      .param(param::integer("decimate_faces", 0, "a face budget met by edge collapse (CGAL, Lindstrom-Turk); 0 for none")
+                 .at_least(0).at_most(1000000000))
       .cooks([](CookContext& c) -> DataPtr {
         volume::MeshingSettings s;
         s.isovalue = c.number("isovalue");
         s.adaptivity = c.number("adaptivity");
-        return std::make_shared<MeshData>(volume::level_set_to_mesh(c.input_as<LevelSetData>(0).level_set(), s));
+        const volume::LevelSet& level_set = c.input_as<LevelSetData>(0).level_set();
+        io::Mesh mesh = volume::level_set_to_mesh(level_set, s);
+        const auto budget = static_cast<std::size_t>(c.integer("decimate_faces"));
+        if (budget > 0 && mesh.triangles.size() > budget) {
+          mesh = meshing::decimate(mesh, budget);
+          volume::set_normals_from_gradient(level_set, mesh);
+        }
+        return std::make_shared<MeshData>(std::move(mesh));
       });
 }
 

@@ -34,7 +34,13 @@ io::Mesh level_set_to_mesh(const LevelSet& level_set, const MeshingSettings& set
       mesh.triangles.push_back({q[1], q[3], q[2]});
     }
   }
-  // Normals: the gradient of the distance, by central differences one voxel wide.
+  set_normals_from_gradient(level_set, mesh);
+  return mesh;
+}
+
+void set_normals_from_gradient(const LevelSet& level_set, io::Mesh& mesh) {
+  // The gradient of the distance, by central differences one voxel wide.
+  const auto grid = grid_of(level_set);
   mesh.normals.resize(mesh.positions.size());
   const double h = grid->voxelSize()[0];
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 4096), [&](const auto& range) {
@@ -49,7 +55,6 @@ io::Mesh level_set_to_mesh(const LevelSet& level_set, const MeshingSettings& set
       mesh.normals[i] = g.length() > 0 ? Vec3f(g.normalized()) : Vec3f(0, 1, 0);
     }
   });
-  return mesh;
 }
 
 }  // namespace scatree::volume

@@ -15,4 +15,7 @@ struct MeshingSettings {
 // Quads are split along their shorter diagonal. Throws RuntimeError for an empty result.
 io::Mesh level_set_to_mesh(const LevelSet& level_set, const MeshingSettings& settings);
 
+// Sets the mesh's normals to the level set's unit gradient at each vertex.
+void set_normals_from_gradient(const LevelSet& level_set, io::Mesh& mesh);
+
 }  // namespace scatree::volume

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "meshing/decimate.h"
 #include "meshing/mesh_checks.h"
 #include "skeleton/skeleton.h"
 #include "tubes/tubes.h"
@@ -232,4 +233,20 @@ TEST(MeshChecks, FindOpenEdgesNonManifoldEdgesPiecesAndGenus) {
   EXPECT_EQ(meshing::check_mesh(two, false).components, 2u);
   const io::Mesh crossing = test::torus_mesh(1.0, 0.3, 24, 12, Vec3d(0.5, 0, 0));
   EXPECT_TRUE(meshing::check_mesh(io::merge_meshes({&torus, &crossing}), true).self_intersects);
+}
+
+TEST(Decimate, MeetsTheBudgetAndKeepsTheTreeClosedAndItsVolume) {
+  const skeleton::Skeleton tree = small_tree();
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.004;
+  const io::Mesh full = volume::level_set_to_mesh(tubes::skeleton_to_level_set(tree, settings), {});
+  const std::size_t budget = full.triangles.size() / 5;
+  const io::Mesh fewer = meshing::decimate(full, budget);
+  EXPECT_LE(fewer.triangles.size(), budget + 2);
+  EXPECT_GT(fewer.triangles.size(), budget / 2);
+  const meshing::MeshReport report = meshing::check_mesh(fewer, false);
+  EXPECT_TRUE(report.closed_manifold());
+  EXPECT_EQ(report.components, 1u);
+  EXPECT_EQ(report.genus(), 0);
+  EXPECT_NEAR(report.volume / test::signed_volume(full), 1.0, 0.02);
 }
