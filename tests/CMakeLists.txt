@@ -49,3 +49,6 @@ target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_volume scatree_sk
 add_test(NAME Usda.OpensInUsdAndMatchesTheObj
          COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_usda.py
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/usda_check)
+add_executable(bench_tubes bench/bench_tubes.cpp)
+target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_meshing scatree_volume OpenVDB::openvdb benchmark::benchmark)
+set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/text.h"
 #include "volume/level_set_grid.h"
 
 namespace scatree::tubes {
@@ -103,20 +104,30 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
       segments.push_back({tree.positions[i], tree.positions[i], radius[i], radius[i]});
     }
   }
-  Vec3d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < tree.size(); ++i) {
-    lo = Vec3d(std::min(lo.x, tree.positions[i].x - radius[i]), std::min(lo.y, tree.positions[i].y - radius[i]),
-               std::min(lo.z, tree.positions[i].z - radius[i]));
-    hi = Vec3d(std::max(hi.x, tree.positions[i].x + radius[i]), std::max(hi.y, tree.positions[i].y + radius[i]),
-               std::max(hi.z, tree.positions[i].z + radius[i]));
+  // The budget counts the voxels of the blocks each segment's band box covers: an upper bound of
+  // what the grid will hold, found before anything is allocated (a tree's bounding box would
+  // refuse reasonable trees, since a tree fills little of it).
+  auto block_of = [&](double x) { return static_cast<std::int64_t>(std::floor(x / vs)) >> 3; };
+  auto band_box = [&](const Segment& g, Vec3d& smin, Vec3d& smax) {
+    const double r = std::max(g.ra, g.rb) + background;
+    smin = Vec3d(std::min(g.a.x, g.b.x) - r, std::min(g.a.y, g.b.y) - r, std::min(g.a.z, g.b.z) - r);
+    smax = Vec3d(std::max(g.a.x, g.b.x) + r, std::max(g.a.y, g.b.y) + r, std::max(g.a.z, g.b.z) + r);
+  };
+  double estimate = 0.0;
+  for (const Segment& g : segments) {
+    Vec3d smin, smax;
+    band_box(g, smin, smax);
+    estimate += static_cast<double>(block_of(smax.x) - block_of(smin.x) + 1) * static_cast<double>(block_of(smax.y) - block_of(smin.y) + 1) *
+                static_cast<double>(block_of(smax.z) - block_of(smin.z) + 1) * kBlock * kBlock * kBlock;
   }
-  const double pad = background + 2 * vs;
-  volume::check_voxel_budget((hi.x - lo.x + 2 * pad) / vs, (hi.y - lo.y + 2 * pad) / vs, (hi.z - lo.z + 2 * pad) / vs,
-                             grid.max_voxels, "the skeleton's level set");
+  if (!(estimate <= static_cast<double>(grid.max_voxels))) {
+    throw RuntimeError("the skeleton's level set would need up to " + format_number(estimate) +
+                       " voxels, over the budget of " + format_number(static_cast<double>(grid.max_voxels)) +
+                       " (--max-voxels); use a larger voxel size");
+  }
 
   // Segments bucketed by the 8^3 blocks their band touches; each block is then one task.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> touches;
-  auto block_of = [&](double x) { return static_cast<std::int64_t>(std::floor(x / vs)) >> 3; };
   auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
     return (static_cast<std::uint64_t>(x + (1 << 20)) << 42) | (static_cast<std::uint64_t>(y + (1 << 20)) << 21) |
            static_cast<std::uint64_t>(z + (1 << 20));
@@ -124,9 +135,8 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
   const double block_reach = std::sqrt(3.0) * (kBlock / 2.0) * vs + background;
   for (std::uint32_t s = 0; s < segments.size(); ++s) {
     const Segment& g = segments[s];
-    const double r = std::max(g.ra, g.rb) + background;
-    const Vec3d smin(std::min(g.a.x, g.b.x) - r, std::min(g.a.y, g.b.y) - r, std::min(g.a.z, g.b.z) - r);
-    const Vec3d smax(std::max(g.a.x, g.b.x) + r, std::max(g.a.y, g.b.y) + r, std::max(g.a.z, g.b.z) + r);
+    Vec3d smin, smax;
+    band_box(g, smin, smax);
     for (std::int64_t bx = block_of(smin.x); bx <= block_of(smax.x); ++bx)
       for (std::int64_t by = block_of(smin.y); by <= block_of(smax.y); ++by)
         for (std::int64_t bz = block_of(smin.z); bz <= block_of(smax.z); ++bz) {

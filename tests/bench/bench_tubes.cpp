@@ -1,0 +1,174 @@
+// Skeleton -> level set (issue 5): scatree's round-cone voxelizer against OpenVDB 10's own route,
+// spheres stamped along every segment with tools::ParticlesToLevelSet, on the same tree (the 2k
+// ball workload, 7.7k nodes, pipe radii with tip 0.002 and exponent 2.5) at voxel 0.00125.
+//   bench_tubes                     timings (Google Benchmark)
+//   bench_tubes --peak=scatree|openvdb   one run, peak memory
+//   bench_tubes --quality           active voxels, faces, watertightness and accuracy of both
+#include <benchmark/benchmark.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/ParticlesToLevelSet.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+#include "core/random.h"
+#include "meshing/mesh_checks.h"
+#include "sca/growth.h"
+#include "tubes/tubes.h"
+#include "volume/level_set_grid.h"
+#include "volume/level_set_to_mesh.h"
+
+using namespace scatree;
+
+namespace {
+
+constexpr double kVoxel = 0.00125;
+
+const skeleton::Skeleton& tree() {
+  static const skeleton::Skeleton s = [] {
+    io::PointCloud points;
+    RandomStream random(1, "ball");
+    while (points.size() < 2000) {
+      const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+      if (q.length2() > 1) continue;
+      points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), 0.3f, 0.04f, 1.0f, 0.0f, 0);
+    }
+    sca::GrowthInput input;
+    input.points = &points;
+    input.roots = {Vec3d(0, 0, 0.4)};
+    sca::GrowthSettings settings;
+    settings.segment_length = 0.02;
+    skeleton::PipeSettings pipe;
+    pipe.tip_radius = 0.002;
+    pipe.exponent = 2.5;
+    return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+  }();
+  return s;
+}
+
+volume::LevelSet scatree_route(double fillet) {
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = kVoxel;
+  settings.fillet = fillet;
+  return tubes::skeleton_to_level_set(tree(), settings);
+}
+
+// Spheres one voxel apart along every segment, radii interpolated.
+struct Spheres {
+  using PosType = openvdb::Vec3R;
+  std::vector<openvdb::Vec3R> position;
+  std::vector<double> radius;
+  std::size_t size() const { return position.size(); }
+  void getPos(std::size_t n, openvdb::Vec3R& p) const { p = position[n]; }
+  void getPosRad(std::size_t n, openvdb::Vec3R& p, openvdb::Real& r) const { p = position[n], r = radius[n]; }
+};
+
+openvdb::FloatGrid::Ptr openvdb_route() {
+  openvdb::initialize();
+  const skeleton::Skeleton& s = tree();
+  Spheres spheres;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.parent[i] < 0) continue;
+    const Vec3d a = s.positions[static_cast<std::size_t>(s.parent[i])], b = s.positions[i];
+    const double ra = s.radius[static_cast<std::size_t>(s.parent[i])], rb = s.radius[i];
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).length() / kVoxel)));
+    for (int k = 0; k <= steps; ++k) {
+      const double t = static_cast<double>(k) / steps;
+      const Vec3d p = a + (b - a) * t;
+      spheres.position.emplace_back(p.x, p.y, p.z);
+      spheres.radius.push_back(ra + (rb - ra) * t);
+    }
+  }
+  auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(kVoxel, 3.0);
+  openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
+  raster.setRmin(1.0);
+  raster.rasterizeSpheres(spheres);
+  raster.finalize(true);
+  return grid;
+}
+
+void BM_ScatreeTubes(benchmark::State& state) {
+  tree();
+  for (auto _ : state) benchmark::DoNotOptimize(scatree_route(0.0));
+  state.counters["nodes"] = static_cast<double>(tree().size());
+}
+
+void BM_ScatreeTubesFillet(benchmark::State& state) {
+  tree();
+  for (auto _ : state) benchmark::DoNotOptimize(scatree_route(0.002));
+}
+
+void BM_OpenVdbParticlesToLevelSet(benchmark::State& state) {
+  tree();
+  for (auto _ : state) benchmark::DoNotOptimize(openvdb_route());
+}
+
+double peak_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+void quality(const char* name, const io::Mesh& mesh, std::uint64_t active) {
+  const meshing::MeshReport r = meshing::check_mesh(mesh, false);
+  // Accuracy against the exact union of round cones, over every 50th vertex.
+  std::vector<double> error;
+  const skeleton::Skeleton& s = tree();
+  for (std::size_t v = 0; v < mesh.positions.size(); v += 50) {
+    double d = 1e300;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.parent[i] < 0) continue;
+      const std::size_t p = static_cast<std::size_t>(s.parent[i]);
+      d = std::min(d, tubes::round_cone_distance(Vec3d(mesh.positions[v]), s.positions[p], s.positions[i], s.radius[p], s.radius[i]));
+    }
+    error.push_back(std::fabs(d) / kVoxel);
+  }
+  std::sort(error.begin(), error.end());
+  std::printf("%-22s active_voxels=%llu faces=%zu pieces=%zu boundary_edges=%zu non_manifold_edges=%zu "
+              "volume=%s p99_error_voxels=%.3f\n",
+              name, static_cast<unsigned long long>(active), mesh.triangles.size(), r.components, r.boundary_edges,
+              r.non_manifold_edges, r.volume > 0 ? "outward" : "inward", error[error.size() * 99 / 100]);
+}
+
+}  // namespace
+
+BENCHMARK(BM_ScatreeTubes)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ScatreeTubesFillet)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OpenVdbParticlesToLevelSet)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--peak=scatree") == 0) {
+      tree();
+      const double before = peak_mb();
+      scatree_route(0.0);
+      std::printf("BM_ScatreeTubes peak_memory_mb=%.0f (growth before it: %.0f)\n", peak_mb(), before);
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--peak=openvdb") == 0) {
+      tree();
+      const double before = peak_mb();
+      openvdb_route();
+      std::printf("BM_OpenVdbParticlesToLevelSet peak_memory_mb=%.0f (growth before it: %.0f)\n", peak_mb(), before);
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--quality") == 0) {
+      for (double adaptivity : {0.0, 0.2}) {
+        volume::MeshingSettings meshing;
+        meshing.adaptivity = adaptivity;
+        const volume::LevelSet ours = scatree_route(0.0);
+        const std::string label = " adaptivity " + std::to_string(adaptivity).substr(0, 3);
+        quality(("scatree" + label).c_str(), volume::level_set_to_mesh(ours, meshing), ours.active_voxels());
+        const openvdb::FloatGrid::Ptr theirs = openvdb_route();
+        quality(("openvdb" + label).c_str(), volume::level_set_to_mesh(volume::wrap(theirs), meshing), theirs->activeVoxelCount());
+      }
+      return 0;
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
