@@ -25,6 +25,35 @@ struct Segment {
   double ra, rb;
 };
 
+// A round cone with the parts of its distance that do not depend on the point computed once.
+struct Cone {
+  Vec3d a, b, ba;
+  double ra, rb, l2, rr, a2, il2;
+  bool degenerate;  // one sphere inside the other, or a point
+  explicit Cone(const Segment& g) : a(g.a), b(g.b), ba(g.b - g.a), ra(g.ra), rb(g.rb) {
+    l2 = ba ^ ba;
+    rr = ra - rb;
+    a2 = l2 - rr * rr;
+    degenerate = a2 <= 0.0 || l2 <= 0.0;
+    il2 = degenerate ? 0.0 : 1.0 / l2;
+  }
+  // The same arithmetic as round_cone_distance, in the same order.
+  double distance(const Vec3d& p) const {
+    if (degenerate) return std::min((p - a).length() - ra, (p - b).length() - rb);
+    const Vec3d pa = p - a;
+    const double y = pa ^ ba;
+    const double z = y - l2;
+    const Vec3d w = pa * l2 - ba * y;
+    const double x2 = w ^ w;
+    const double y2 = y * y * l2;
+    const double z2 = z * z * l2;
+    const double k = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr * x2;
+    if ((z > 0 ? 1.0 : z < 0 ? -1.0 : 0.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - rb;
+    if ((y > 0 ? 1.0 : y < 0 ? -1.0 : 0.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - ra;
+    return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - ra;
+  }
+};
+
 // Polynomial smooth minimum (Quilez): equal to min(a, b) once they differ by k or more, and
 // below it (by at most k/4) where both are close: a collar of radius about k.
 double smooth_min(double a, double b, double k) {
@@ -36,23 +65,7 @@ double smooth_min(double a, double b, double k) {
 
 double round_cone_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double ra, double rb) {
   // After Inigo Quilez's exact round cone, with the case of one sphere inside the other.
-  const Vec3d ba = b - a;
-  const double l2 = ba ^ ba;
-  const double rr = ra - rb;
-  const double a2 = l2 - rr * rr;
-  if (a2 <= 0.0 || l2 <= 0.0) return std::min((p - a).length() - ra, (p - b).length() - rb);
-  const double il2 = 1.0 / l2;
-  const Vec3d pa = p - a;
-  const double y = pa ^ ba;
-  const double z = y - l2;
-  const Vec3d w = pa * l2 - ba * y;
-  const double x2 = w ^ w;
-  const double y2 = y * y * l2;
-  const double z2 = z * z * l2;
-  const double k = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr * x2;
-  if ((z > 0 ? 1.0 : z < 0 ? -1.0 : 0.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - rb;
-  if ((y > 0 ? 1.0 : y < 0 ? -1.0 : 0.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - ra;
-  return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - ra;
+  return Cone(Segment{a, b, ra, rb}).distance(p);
 }
 
 volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const TubeSettings& settings, TubeReport* report) {
@@ -151,6 +164,9 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
         }
   }
   std::sort(touches.begin(), touches.end());
+  std::vector<Cone> cones;
+  cones.reserve(segments.size());
+  for (const Segment& g : segments) cones.emplace_back(g);
   std::vector<std::size_t> starts;
   for (std::size_t k = 0; k < touches.size(); ++k) {
     if (k == 0 || touches[k].first != touches[k - 1].first) starts.push_back(k);
@@ -161,6 +177,7 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 16), [&](const auto& range) {
     throw_if_interrupted();
     openvdb::FloatTree& local = trees.local();
+    std::vector<std::uint32_t> near;
     openvdb::tree::ValueAccessor<openvdb::FloatTree> accessor(local);
     for (std::size_t b = range.begin(); b != range.end(); ++b) {
       const std::uint64_t k = touches[starts[b]].first;
@@ -170,27 +187,40 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
       bool interior = false;
       for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) interior = interior || (touches[t].second & kInteriorFlag);
       if (interior) continue;
-      for (int i = 0; i < kBlock; ++i)
-        for (int j = 0; j < kBlock; ++j)
-          for (int l = 0; l < kBlock; ++l) {
-            const openvdb::Coord ijk(bx * kBlock + i, by * kBlock + j, bz * kBlock + l);
-            const Vec3d p(ijk.x() * vs, ijk.y() * vs, ijk.z() * vs);
-            // The nearest two segments; a fork blends them.
-            double d = std::numeric_limits<double>::infinity(), second = d;
-            std::uint32_t nearest = 0, next = 0;
+      // Each quarter-block (4^3 voxels) keeps only the cones whose band can reach it.
+      constexpr int kSub = kBlock / 2;
+      const double sub_reach = std::sqrt(3.0) * (kSub / 2.0) * vs + background;
+      for (int si = 0; si < kBlock; si += kSub)
+        for (int sj = 0; sj < kBlock; sj += kSub)
+          for (int sl = 0; sl < kBlock; sl += kSub) {
+            const Vec3d centre(((bx * kBlock + si) + kSub / 2.0 - 0.5) * vs, ((by * kBlock + sj) + kSub / 2.0 - 0.5) * vs,
+                               ((bz * kBlock + sl) + kSub / 2.0 - 0.5) * vs);
+            near.clear();
             for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) {
-              const std::uint32_t id = touches[t].second;
-              const Segment& g = segments[id];
-              const double e = round_cone_distance(p, g.a, g.b, g.ra, g.rb);
-              if (e < d) {
-                second = d, next = nearest;
-                d = e, nearest = id;
-              } else if (e < second) {
-                second = e, next = id;
-              }
+              const std::uint32_t id = touches[t].second & ~kInteriorFlag;
+              if (cones[id].distance(centre) <= sub_reach) near.push_back(id);
             }
-            if (fillet > 0 && second < d + fillet && meet_at_fork(nearest, next)) d = smooth_min(d, second, fillet);
-            if (std::fabs(d) < background) accessor.setValue(ijk, static_cast<float>(d));
+            if (near.empty()) continue;
+            for (int i = si; i < si + kSub; ++i)
+              for (int j = sj; j < sj + kSub; ++j)
+                for (int l = sl; l < sl + kSub; ++l) {
+                  const openvdb::Coord ijk(bx * kBlock + i, by * kBlock + j, bz * kBlock + l);
+                  const Vec3d p(ijk.x() * vs, ijk.y() * vs, ijk.z() * vs);
+                  // The nearest two cones; a fork blends them.
+                  double d = std::numeric_limits<double>::infinity(), second = d;
+                  std::uint32_t nearest = 0, next = 0;
+                  for (const std::uint32_t id : near) {
+                    const double e = cones[id].distance(p);
+                    if (e < d) {
+                      second = d, next = nearest;
+                      d = e, nearest = id;
+                    } else if (e < second) {
+                      second = e, next = id;
+                    }
+                  }
+                  if (fillet > 0 && second < d + fillet && meet_at_fork(nearest, next)) d = smooth_min(d, second, fillet);
+                  if (std::fabs(d) < background) accessor.setValue(ijk, static_cast<float>(d));
+                }
           }
     }
   });
