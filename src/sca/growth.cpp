@@ -346,7 +346,6 @@ class Engine {
 
   void take_new_nodes(std::int32_t first, std::int32_t last, int iteration) {
     // New nodes by cell (a counting sort, so each bucket is in ascending node order).
-    const std::size_t cells = cell_live_.size();
     const std::size_t fresh = static_cast<std::size_t>(last - first);
     std::vector<std::uint32_t> node_cell(fresh);
     std::vector<std::int32_t> bucket_cells;
@@ -397,7 +396,6 @@ class Engine {
             active.push_back(static_cast<std::uint32_t>(c));
           }
     }
-    (void)cells;
     // Events land in per-thread buffers; deaths are sorted by point below, and the order of the
     // other changes does not matter.
     tbb::enumerable_thread_specific<std::vector<Event>> deaths, gained;
