@@ -2,6 +2,7 @@
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
 #include "meshing/decimate.h"
+#include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
 
 namespace scatree::graph {
@@ -10,13 +11,17 @@ namespace {
 NodeSpec declare_convert_vdb() {
   return NodeSpec("convert_vdb",
                   "Meshes a level set's surface with OpenVDB's volumeToMesh: triangles wound counter-clockwise seen from "
-                  "outside, quads split along their shorter diagonal, normals from the distance field's gradient.")
+                  "outside, quads split along their shorter diagonal, normals from the distance field's gradient; with the "
+                  "skeleton connected, bark UVs (u around, v along the nearest branch, in uv_tile units).")
       .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
+      .optional_input("skeleton", {DataKind::kSkeleton}, "the skeleton the level set came from: bark UVs around and along its branches")
       .outputs(DataKind::kMesh)
       .param(param::number("isovalue", 0.0, "the distance whose surface is meshed; positive grows the mesh")
                  .at_least(-1e3).at_most(1e3).in("world units"))
       .param(param::number("adaptivity", 0.0, "0 keeps every voxel's faces; towards 1, flat areas merge into fewer faces")
                  .at_least(0).at_most(1))
+      .param(param::number("uv_tile", 0.1, "with a skeleton: world units per texture repeat, around and along the bark")
+                 .above(0).at_most(1e6).in("world units"))
       .param(param::integer("decimate_faces", 0, "a face budget met by edge collapse (CGAL, Lindstrom-Turk); 0 for none")
                  .at_least(0).at_most(1000000000))
       .cooks([](CookContext& c) -> DataPtr {
@@ -30,6 +35,7 @@ NodeSpec declare_convert_vdb() {
           mesh = meshing::decimate(mesh, budget);
           volume::set_normals_from_gradient(level_set, mesh);
         }
+        if (c.input_count() > 1) tubes::bark_uvs(c.input_as<SkeletonData>(1).skeleton(), mesh, c.number("uv_tile"));
         return std::make_shared<MeshData>(std::move(mesh));
       });
 }

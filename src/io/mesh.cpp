@@ -12,7 +12,7 @@
 namespace scatree::io {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '2'};
+constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '3'};
 
 }  // namespace
 
@@ -30,6 +30,10 @@ void validate_mesh(const Mesh& mesh) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
       throw MeshError("vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or infinity)");
     }
+  }
+  if (!mesh.uvs.empty() && mesh.uvs.size() != mesh.positions.size()) {
+    throw MeshError("the mesh has " + std::to_string(mesh.uvs.size()) + " texture coordinates for " +
+                    std::to_string(mesh.positions.size()) + " vertices");
   }
   bool any_area = false;
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
@@ -73,8 +77,10 @@ Mesh merge_meshes(const std::vector<const Mesh*>& meshes) {
   Mesh out;
   // Normals survive a merge only if every part has them.
   const bool normals = std::all_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->normals.empty(); });
+  const bool uvs = std::all_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->uvs.empty(); });
   for (const Mesh* mesh : meshes) {
     if (normals) out.normals.insert(out.normals.end(), mesh->normals.begin(), mesh->normals.end());
+    if (uvs) out.uvs.insert(out.uvs.end(), mesh->uvs.begin(), mesh->uvs.end());
     const auto offset = static_cast<std::uint32_t>(out.positions.size());
     out.positions.insert(out.positions.end(), mesh->positions.begin(), mesh->positions.end());
     for (const Triangle& t : mesh->triangles) {
@@ -89,6 +95,7 @@ void write_mesh_binary(const Mesh& mesh, std::ostream& out) {
   write_array(out, mesh.positions);
   write_array(out, mesh.triangles);
   write_array(out, mesh.normals);
+  write_array(out, mesh.uvs);
 }
 
 Mesh read_mesh_binary(std::istream& in) {
@@ -99,6 +106,7 @@ Mesh read_mesh_binary(std::istream& in) {
   read_array(in, mesh.positions, "mesh data");
   read_array(in, mesh.triangles, "mesh data");
   read_array(in, mesh.normals, "mesh data");
+  read_array(in, mesh.uvs, "mesh data");
   return mesh;
 }
 

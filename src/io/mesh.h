@@ -18,6 +18,7 @@ struct Mesh {
   std::vector<Vec3f> positions;
   std::vector<Triangle> triangles;
   std::vector<Vec3f> normals;  // per vertex, unit length; empty when the mesh has none
+  std::vector<Vec2f> uvs;      // per vertex texture coordinates; empty when the mesh has none
 };
 
 // A mesh that cannot be used: empty, non-finite, indices out of range, nothing but zero-area faces.

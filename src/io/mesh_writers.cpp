@@ -52,14 +52,15 @@ void write_obj(const Mesh& m, std::ofstream& file) {
   TextOut out(file);
   out.print("# scatree mesh: %zu vertices, %zu triangles\n", m.positions.size(), m.triangles.size());
   for (const Vec3f& p : m.positions) out.print("v %.9g %.9g %.9g\n", p.x, p.y, p.z);
+  for (const Vec2f& uv : m.uvs) out.print("vt %.9g %.9g\n", uv.x, uv.y);
   for (const Vec3f& n : m.normals) out.print("vn %.9g %.9g %.9g\n", n.x, n.y, n.z);
-  const bool normals = !m.normals.empty();
+  const bool normals = !m.normals.empty(), uvs = !m.uvs.empty();
   for (const Triangle& t : m.triangles) {
-    if (normals) {
-      out.print("f %u//%u %u//%u %u//%u\n", t[0] + 1, t[0] + 1, t[1] + 1, t[1] + 1, t[2] + 1, t[2] + 1);
-    } else {
-      out.print("f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
+    const unsigned a = t[0] + 1, b = t[1] + 1, c = t[2] + 1;
+    if (normals && uvs) out.print("f %u/%u/%u %u/%u/%u %u/%u/%u\n", a, a, a, b, b, b, c, c, c);
+    else if (normals) out.print("f %u//%u %u//%u %u//%u\n", a, a, b, b, c, c);
+    else if (uvs) out.print("f %u/%u %u/%u %u/%u\n", a, a, b, b, c, c);
+    else out.print("f %u %u %u\n", a, b, c);
   }
 }
 
@@ -67,11 +68,14 @@ void write_ply(const Mesh& m, std::ofstream& out) {
   const bool normals = !m.normals.empty();
   out << "ply\nformat binary_little_endian 1.0\ncomment scatree mesh\nelement vertex " << m.positions.size()
       << "\nproperty float x\nproperty float y\nproperty float z\n";
+  const bool uvs = !m.uvs.empty();
   if (normals) out << "property float nx\nproperty float ny\nproperty float nz\n";
+  if (uvs) out << "property float s\nproperty float t\n";
   out << "element face " << m.triangles.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
   for (std::size_t i = 0; i < m.positions.size(); ++i) {
     put(out, m.positions[i].x), put(out, m.positions[i].y), put(out, m.positions[i].z);
     if (normals) put(out, m.normals[i].x), put(out, m.normals[i].y), put(out, m.normals[i].z);
+    if (uvs) put(out, m.uvs[i].x), put(out, m.uvs[i].y);
   }
   for (const Triangle& t : m.triangles) {
     put(out, static_cast<std::uint8_t>(3));
@@ -127,7 +131,13 @@ void write_usda(const Mesh& m, std::ofstream& file, const std::string& name) {
   for (std::size_t i = 0; i < m.positions.size(); ++i) {
     out.print(i ? ", (%.9g, %.9g, %.9g)" : "(%.9g, %.9g, %.9g)", m.positions[i].x, m.positions[i].y, m.positions[i].z);
   }
-  out.text("]\n    uniform token subdivisionScheme = \"none\"\n}\n");
+  out.text("]\n");
+  if (!m.uvs.empty()) {
+    out.text("    texCoord2f[] primvars:st = [");
+    for (std::size_t i = 0; i < m.uvs.size(); ++i) out.print(i ? ", (%.9g, %.9g)" : "(%.9g, %.9g)", m.uvs[i].x, m.uvs[i].y);
+    out.text("] (\n        interpolation = \"vertex\"\n    )\n");
+  }
+  out.text("    uniform token subdivisionScheme = \"none\"\n}\n");
 }
 
 // USD prim names: letters, digits and underscores, not starting with a digit.

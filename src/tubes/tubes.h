@@ -6,6 +6,7 @@
 
 #include <cstddef>
 
+#include "io/mesh.h"
 #include "skeleton/skeleton.h"
 #include "volume/level_set.h"
 
@@ -33,5 +34,15 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& skeleton, const
 
 // The exact signed distance to the round cone of spheres (a, ra) and (b, rb).
 double round_cone_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double ra, double rb);
+
+}  // namespace scatree::tubes
+
+namespace scatree::tubes {
+
+// Bark texture coordinates: for each vertex, its nearest segment gives v, the distance along the
+// branch from its root, and u, the angle around the segment (from a frame carried down the tree
+// without twist) times the branch radius there; both divided by `tile` (world units), so texels
+// stay square. u jumps where the angle wraps: a per-vertex layout has one seam per branch.
+void bark_uvs(const skeleton::Skeleton& skeleton, io::Mesh& mesh, double tile);
 
 }  // namespace scatree::tubes

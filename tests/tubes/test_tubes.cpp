@@ -250,3 +250,31 @@ TEST(Decimate, MeetsTheBudgetAndKeepsTheTreeClosedAndItsVolume) {
   EXPECT_EQ(report.genus(), 0);
   EXPECT_NEAR(report.volume / test::signed_volume(full), 1.0, 0.02);
 }
+
+TEST(BarkUvs, RunAlongTheBranchAndAroundIt) {
+  skeleton::Skeleton s;
+  s.add_node(Vec3d(0, 0, 0), -1, false, 0, 0);
+  s.add_node(Vec3d(0, 0.5, 0), 0, false, 0, 1);
+  s.add_node(Vec3d(0, 1.0, 0), 1, false, 0, 2);
+  s.radius = {0.1f, 0.1f, 0.1f};
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.01;
+  io::Mesh mesh = volume::level_set_to_mesh(tubes::skeleton_to_level_set(s, settings), {});
+  const double tile = 0.1;
+  tubes::bark_uvs(s, mesh, tile);
+  ASSERT_EQ(mesh.uvs.size(), mesh.positions.size());
+  double sum_cos = 0, sum_sin = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const Vec3f& p = mesh.positions[i];
+    if (p.y < 0.05f || p.y > 0.95f) continue;  // the cylinder, not the end caps
+    EXPECT_NEAR(mesh.uvs[i].y, p.y / tile, 1e-3);
+    // u in radians around the axis, offset by the frame's fixed starting angle.
+    const double offset = mesh.uvs[i].x * tile / 0.1 - std::atan2(p.x, p.z);
+    sum_cos += std::cos(offset), sum_sin += std::sin(offset);
+    ++count;
+  }
+  ASSERT_GT(count, 1000u);
+  // Every vertex has the same offset, up to whole turns: u follows the azimuth exactly.
+  EXPECT_GT(std::hypot(sum_cos, sum_sin) / static_cast<double>(count), 0.999);
+}
