@@ -39,50 +39,54 @@ void bark_uvs(const skeleton::Skeleton& s, io::Mesh& mesh, double tile) {
     Vec3d f = frame[static_cast<std::size_t>(p)] - direction[i] * (frame[static_cast<std::size_t>(p)] ^ direction[i]);
     frame[i] = f.length() > 1e-9 ? f.normalized() : any_perpendicular(direction[i]);
   }
-  // Segments in a uniform grid of cells as wide as the longest segment plus the thickest radius.
-  double cell = 0.0;
+  // Segments in a uniform grid of cells about a segment long: each segment is listed in every cell
+  // its box, grown by its radius, overlaps. A surface vertex lies in that box of the segment it
+  // belongs to, so its own cell lists every candidate.
+  std::vector<double> lengths;
   for (std::size_t i = 0; i < n; ++i) {
-    const double length = s.parent[i] < 0 ? 0.0 : (s.positions[i] - s.positions[static_cast<std::size_t>(s.parent[i])]).length();
-    cell = std::max(cell, length + 2.0 * s.radius[i]);
+    if (s.parent[i] >= 0) lengths.push_back((s.positions[i] - s.positions[static_cast<std::size_t>(s.parent[i])]).length());
   }
-  cell = std::max(cell, 1e-6);
-  auto key = [&](const Vec3d& p) {
-    const auto x = static_cast<std::int64_t>(std::floor(p.x / cell)), y = static_cast<std::int64_t>(std::floor(p.y / cell)),
-               z = static_cast<std::int64_t>(std::floor(p.z / cell));
+  double cell = 1.0;
+  if (!lengths.empty()) {
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    cell = std::max(lengths[lengths.size() / 2], 1e-6);
+  }
+  auto coordinate = [&](double x) { return static_cast<std::int64_t>(std::floor(x / cell)); };
+  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
     return (static_cast<std::uint64_t>(x & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(y & 0x1FFFFF) << 21) |
            static_cast<std::uint64_t>(z & 0x1FFFFF);
   };
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
   for (std::size_t i = 0; i < n; ++i) {
     if (s.parent[i] < 0) continue;
-    const Vec3d mid = (s.positions[i] + s.positions[static_cast<std::size_t>(s.parent[i])]) / 2.0;
-    grid[key(mid)].push_back(static_cast<std::uint32_t>(i));
+    const Vec3d a = s.positions[static_cast<std::size_t>(s.parent[i])], b = s.positions[i];
+    const double r = 1.5 * std::max(s.radius[i], s.radius[static_cast<std::size_t>(s.parent[i])]) + 0.5 * cell;
+    for (std::int64_t x = coordinate(std::min(a.x, b.x) - r); x <= coordinate(std::max(a.x, b.x) + r); ++x)
+      for (std::int64_t y = coordinate(std::min(a.y, b.y) - r); y <= coordinate(std::max(a.y, b.y) + r); ++y)
+        for (std::int64_t z = coordinate(std::min(a.z, b.z) - r); z <= coordinate(std::max(a.z, b.z) + r); ++z) {
+          grid[key(x, y, z)].push_back(static_cast<std::uint32_t>(i));
+        }
   }
   mesh.uvs.resize(mesh.positions.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 1024), [&](const auto& range) {
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
       const Vec3d p(mesh.positions[v]);
-      // The segment nearest by signed distance to its surface, among those whose midpoints lie
-      // within two cells.
+      // The segment nearest by signed distance to its surface, among those listed in the cell.
       double best = std::numeric_limits<double>::infinity();
       std::size_t node = 0;
       double best_t = 0.0;
-      const Vec3d c(std::floor(p.x / cell), std::floor(p.y / cell), std::floor(p.z / cell));
-      for (int dx = -2; dx <= 2; ++dx)
-        for (int dy = -2; dy <= 2; ++dy)
-          for (int dz = -2; dz <= 2; ++dz) {
-            auto it = grid.find(key((c + Vec3d(dx + 0.5, dy + 0.5, dz + 0.5)) * cell));
-            if (it == grid.end()) continue;
-            for (std::uint32_t i : it->second) {
-              const Vec3d a = s.positions[static_cast<std::size_t>(s.parent[i])], b = s.positions[i];
-              const Vec3d ab = b - a;
-              const double t = ab.length2() > 0 ? std::clamp(((p - a) ^ ab) / ab.length2(), 0.0, 1.0) : 0.0;
-              const double r = s.radius[static_cast<std::size_t>(s.parent[i])] * (1 - t) + s.radius[i] * t;
-              // Signed, so that of two branches the one the vertex is deepest in wins.
-              const double d = (p - (a + ab * t)).length() - r;
-              if (d < best || (d == best && i < node)) best = d, node = i, best_t = t;
-            }
-          }
+      auto it = grid.find(key(coordinate(p.x), coordinate(p.y), coordinate(p.z)));
+      if (it != grid.end()) {
+        for (std::uint32_t i : it->second) {
+          const Vec3d a = s.positions[static_cast<std::size_t>(s.parent[i])], b = s.positions[i];
+          const Vec3d ab = b - a;
+          const double t = ab.length2() > 0 ? std::clamp(((p - a) ^ ab) / ab.length2(), 0.0, 1.0) : 0.0;
+          const double r = s.radius[static_cast<std::size_t>(s.parent[i])] * (1 - t) + s.radius[i] * t;
+          // Signed, so that of two branches the one the vertex is deepest in wins.
+          const double d = (p - (a + ab * t)).length() - r;
+          if (d < best || (d == best && i < node)) best = d, node = i, best_t = t;
+        }
+      }
       if (!std::isfinite(best)) {
         mesh.uvs[v] = Vec2f(0.0f);
         continue;
