@@ -1,10 +1,10 @@
 #include "volume/level_set_to_mesh.h"
 
-#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "volume/distance_sampler.h"
 #include "volume/level_set_grid.h"
 
 namespace scatree::volume {
@@ -39,19 +39,11 @@ io::Mesh level_set_to_mesh(const LevelSet& level_set, const MeshingSettings& set
 }
 
 void set_normals_from_gradient(const LevelSet& level_set, io::Mesh& mesh) {
-  // The gradient of the distance, by central differences one voxel wide.
-  const auto grid = grid_of(level_set);
+  const DistanceSampler sampler(level_set);
   mesh.normals.resize(mesh.positions.size());
-  const double h = grid->voxelSize()[0];
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 4096), [&](const auto& range) {
-    openvdb::tree::ValueAccessor<const openvdb::FloatTree, false> accessor(grid->tree());
-    auto at = [&](const Vec3d& p) {
-      return openvdb::tools::BoxSampler::sample(accessor, grid->worldToIndex(openvdb::Vec3d(p.x, p.y, p.z)));
-    };
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      const Vec3d p(mesh.positions[i]);
-      Vec3d g(at(p + Vec3d(h, 0, 0)) - at(p - Vec3d(h, 0, 0)), at(p + Vec3d(0, h, 0)) - at(p - Vec3d(0, h, 0)),
-              at(p + Vec3d(0, 0, h)) - at(p - Vec3d(0, 0, h)));
+      const Vec3d g = sampler.gradient(Vec3d(mesh.positions[i]));
       mesh.normals[i] = g.length() > 0 ? Vec3f(g.normalized()) : Vec3f(0, 1, 0);
     }
   });
