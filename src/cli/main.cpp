@@ -86,9 +86,9 @@ int main(int argc, char** argv) {
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
   graph::Limits limits;
-  run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, over its bounding box (default 2e9, for 24 GB)")
+  run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, checked before allocating (default 2000000000, for 24 GB)")
       ->check(CLI::PositiveNumber);
-  run->add_option("--max-points", limits.max_points, "point budget per cloud (default 1e8)")->check(CLI::PositiveNumber);
+  run->add_option("--max-points", limits.max_points, "point budget per cloud (default 100000000)")->check(CLI::PositiveNumber);
   run->add_flag("--quiet,-q", quiet, "print nothing but errors");
 
   GraphOptions check_options;
