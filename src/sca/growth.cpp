@@ -515,13 +515,7 @@ class Engine {
     for (auto& list : deaths) died.insert(died.end(), list.begin(), list.end());
     // Deaths in point order, so that leaf spots come out as in the reference.
     std::sort(died.begin(), died.end(), [](const Event& a, const Event& b) { return a.point < b.point; });
-    live_ -= died.size();
-    killed_ += died.size();
-    for (const Event& e : died) {
-      const std::size_t p = static_cast<std::size_t>(e.point);
-      rules::spawn_leaves(s_, iteration, p, cloud_.leaf_chance[p], e.node, tree_.positions[static_cast<std::size_t>(e.node)],
-                          tree_.leaves);
-    }
+    record_deaths(died, iteration);
     for (const auto& list : lost) {
       for (std::int32_t node : list) mark_dirty(node);
     }
@@ -543,6 +537,18 @@ class Engine {
     }
     if (trunk_mode_) update_trunk(first, last);
     if (trunk_mode_ && killed_ > static_cast<std::size_t>(s_.trunk_reach_kills)) end_trunk();
+  }
+
+  // Deaths, in ascending point order: counted, and the leaf spots their killers may grow.
+  void record_deaths(const std::vector<Event>& died, int iteration) {
+    for (const Event& e : died) {
+      const std::size_t p = static_cast<std::size_t>(e.point);
+      alive_[p] = 0;
+      rules::spawn_leaves(s_, iteration, p, cloud_.leaf_chance[p], e.node, tree_.positions[static_cast<std::size_t>(e.node)],
+                          tree_.leaves);
+    }
+    live_ -= died.size();
+    killed_ += died.size();
   }
 
   void associate(std::int32_t point, std::int32_t node) {
@@ -622,14 +628,7 @@ class Engine {
       }
       if (killer >= 0) died.push_back({static_cast<std::int32_t>(p), killer});
     }
-    for (const Event& e : died) {
-      const std::size_t p = static_cast<std::size_t>(e.point);
-      alive_[p] = 0;
-      --live_;
-      ++killed_;
-      rules::spawn_leaves(s_, iteration, p, cloud_.leaf_chance[p], e.node, tree_.positions[static_cast<std::size_t>(e.node)],
-                          tree_.leaves);
-    }
+    record_deaths(died, iteration);
     for (std::size_t p = from; p < cloud_.size(); ++p) {
       if (!alive_[p]) continue;
       std::int32_t chosen = best_a_[p];
