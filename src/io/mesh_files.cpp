@@ -13,7 +13,6 @@
 #include <sstream>
 #include <system_error>
 
-#include "core/atomic_file.h"
 #include "io/soup.h"
 
 namespace fs = std::filesystem;
