@@ -114,6 +114,7 @@ struct NodeSpec {
   NodeSpec& outputs_like_input(int index) { output_like_input = index; return *this; }
   NodeSpec& param(ParamSpec spec) { params.push_back(std::move(spec)); return *this; }
   NodeSpec& cooks(CookFunction function) { cook = std::move(function); return *this; }
+  NodeSpec& revision(int number) { version = number; return *this; }
 
   // Output nodes (rop_*) write files; they are what `scatree run` cooks by default.
   bool is_output() const { return type.rfind("rop_", 0) == 0; }

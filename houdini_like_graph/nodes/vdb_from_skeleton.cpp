@@ -11,9 +11,11 @@ NodeSpec declare_vdb_from_skeleton() {
   NodeSpec spec("vdb_from_skeleton",
                 "Turns a skeleton with radii into one level set: every segment a tapered round cone (exact signed "
                 "distance in the narrow band), consecutive segments sharing their joint sphere so nothing gaps, and "
-                "an optional fillet (a morphological closing) that gives branch collars instead of creases.");
+                "an optional fillet (a smooth minimum between the segments that meet at a fork) that gives branch collars "
+                "instead of creases.");
   spec.input("skeleton", {DataKind::kSkeleton}, "a skeleton with radii (pipe_radii)")
       .outputs(DataKind::kLevelSet)
+      .revision(2)  // 2: the fillet blends every pair of fork segments near a voxel, not only the nearest two
       .param(param::number("voxel_size", 0.0, "edge of one voxel; 0 for automatic: the thinnest radius / 1.6")
                  .at_least(0).at_most(1e3).in("world units"))
       .param(param::integer("half_width", 3, "narrow-band half width").at_least(1).at_most(32).in("voxels"))

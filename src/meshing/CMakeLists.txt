@@ -1,5 +1,6 @@
 # Mesh clean-up, validation, decimation, UVs (CGAL).
 add_library(scatree_meshing STATIC
+  cleanup.cpp
   decimate.cpp
   mesh_checks.cpp
   soup_repair.cpp

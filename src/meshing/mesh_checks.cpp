@@ -2,7 +2,7 @@
 #include "meshing/mesh_checks.h"
 
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 
 #include <algorithm>
@@ -89,7 +89,7 @@ MeshReport check_mesh(const io::Mesh& mesh, bool self_intersection) {
   }
 
   if (self_intersection) {
-    using Kernel = CGAL::Simple_cartesian<double>;
+    using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;  // exact predicates: no false alarms on slivers
     CGAL::Surface_mesh<Kernel::Point_3> surface;
     std::vector<CGAL::Surface_mesh<Kernel::Point_3>::Vertex_index> vertex(w.positions.size());
     for (std::size_t i = 0; i < w.positions.size(); ++i) {

@@ -4,3 +4,6 @@ add_library(scatree_tubes STATIC
   tubes.cpp
 )
 target_link_libraries(scatree_tubes PUBLIC scatree_skeleton scatree_volume PRIVATE OpenVDB::openvdb TBB::tbb)
+# sqrt without errno and no FP traps, so the eight-voxel distance loop runs in vector registers; the results are
+# the same IEEE square roots.
+set_source_files_properties(tubes.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

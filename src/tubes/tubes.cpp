@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -19,6 +20,8 @@ namespace {
 
 constexpr int kBlock = 8;
 constexpr std::uint32_t kInteriorFlag = 0x80000000u;
+using Leaf = openvdb::FloatTree::LeafNodeType;
+static_assert(Leaf::DIM == kBlock, "a block is one leaf node");
 
 struct Segment {
   Vec3d a, b;
@@ -51,6 +54,35 @@ struct Cone {
     if ((z > 0 ? 1.0 : z < 0 ? -1.0 : 0.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - rb;
     if ((y > 0 ? 1.0 : y < 0 ? -1.0 : 0.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - ra;
     return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - ra;
+  }
+  // distance() at the 8 voxels of a 2^3 cube, written without branches so that the compiler
+  // runs the voxels side by side in vector registers. Each case's square root and terms are the
+  // ones distance() takes (adding +0.0 is exact), so the results are bit for bit the same.
+  // Cloned for AVX-512 and AVX2 where the CPU has them; without FMA contraction
+  // (-ffp-contract=off) every clone rounds the same way, so all give the same bits.
+  __attribute__((target_clones("avx512f", "avx2", "default")))
+  void distance8(const double* px, const double* py, const double* pz, double* out) const {
+    if (degenerate) {
+      for (int k = 0; k < 8; ++k) out[k] = distance(Vec3d(px[k], py[k], pz[k]));
+      return;
+    }
+    const double krr = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr;
+    for (int k = 0; k < 8; ++k) {
+      const double pax = px[k] - a.x, pay = py[k] - a.y, paz = pz[k] - a.z;
+      const double y = pax * ba.x + pay * ba.y + paz * ba.z;
+      const double z = y - l2;
+      const double wx = pax * l2 - ba.x * y, wy = pay * l2 - ba.y * y, wz = paz * l2 - ba.z * y;
+      const double x2 = wx * wx + wy * wy + wz * wz;
+      const double y2 = y * y * l2;
+      const double z2 = z * z * l2;
+      const double kk = krr * x2;
+      // sign(z) * a2 * z2 is exactly copysign(a2 * z2, z); where z = 0 both are a zero.
+      const bool far_end = std::copysign(a2 * z2, z) > kk;
+      const bool near_end = !far_end & (std::copysign(a2 * y2, y) < kk);
+      const double root = far_end ? x2 + z2 : near_end ? x2 + y2 : x2 * a2 * il2;
+      const double along = (far_end | near_end) ? 0.0 : y * rr;
+      out[k] = (std::sqrt(root) + along) * il2 - (far_end ? rb : ra);
+    }
   }
 };
 
@@ -145,7 +177,7 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
     return (static_cast<std::uint64_t>(x + (1 << 20)) << 42) | (static_cast<std::uint64_t>(y + (1 << 20)) << 21) |
            static_cast<std::uint64_t>(z + (1 << 20));
   };
-  const double block_reach = std::sqrt(3.0) * (kBlock / 2.0) * vs + background;
+  const double block_reach = std::sqrt(3.0) * (kBlock / 2.0) * vs + background + 1.25 * std::max(fillet, 0.0);
   for (std::uint32_t s = 0; s < segments.size(); ++s) {
     const Segment& g = segments[s];
     Vec3d smin, smax;
@@ -177,51 +209,116 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 16), [&](const auto& range) {
     throw_if_interrupted();
     openvdb::FloatTree& local = trees.local();
-    std::vector<std::uint32_t> near;
-    openvdb::tree::ValueAccessor<openvdb::FloatTree> accessor(local);
+    std::vector<std::uint32_t> block_ids, near, pair;
+    std::vector<double> distance;
+    const double slack = 1e-9 * vs;
+    const double blend_reach = fillet > 0 ? 1.25 * fillet : 0.0;
+    // The cones of `from` that can decide a voxel within `half` of `centre`; false when no voxel
+    // there can be in the band (the field is at least min - fillet/4, and at most min).
+    auto keep = [&](const std::vector<std::uint32_t>& from, const Vec3d& centre, double half, std::vector<std::uint32_t>& to) {
+      distance.clear();
+      double lowest = std::numeric_limits<double>::infinity();
+      for (const std::uint32_t id : from) {
+        distance.push_back(cones[id].distance(centre));
+        lowest = std::min(lowest, distance.back());
+      }
+      if (lowest - half - 0.25 * fillet >= background + slack || lowest + half <= -background - slack) return false;
+      const double limit = lowest + 2.0 * half + blend_reach + slack;
+      to.clear();
+      for (std::size_t k = 0; k < from.size(); ++k) {
+        if (distance[k] <= limit) to.push_back(from[k]);
+      }
+      return true;
+    };
+    // The field at p: the minimum over the cones, lowered by a smooth minimum for every pair of
+    // them that meets at a fork. A minimum of continuous functions, so the collar has no seams.
+    auto field = [&](const Vec3d& p) {
+      distance.clear();
+      double d = std::numeric_limits<double>::infinity();
+      for (const std::uint32_t id : pair) {
+        distance.push_back(cones[id].distance(p));
+        d = std::min(d, distance.back());
+      }
+      if (fillet > 0) {
+        for (std::size_t m = 0; m < pair.size(); ++m) {
+          if (distance[m] >= d + blend_reach) continue;
+          for (std::size_t n = m + 1; n < pair.size(); ++n) {
+            if (std::fabs(distance[m] - distance[n]) < fillet && meet_at_fork(pair[m], pair[n])) {
+              d = std::min(d, smooth_min(distance[m], distance[n], fillet));
+            }
+          }
+        }
+      }
+      return d;
+    };
     for (std::size_t b = range.begin(); b != range.end(); ++b) {
       const std::uint64_t k = touches[starts[b]].first;
       const int bx = static_cast<int>(static_cast<std::int64_t>(k >> 42) - (1 << 20));
       const int by = static_cast<int>(static_cast<std::int64_t>((k >> 21) & 0x1FFFFF) - (1 << 20));
       const int bz = static_cast<int>(static_cast<std::int64_t>(k & 0x1FFFFF) - (1 << 20));
       bool interior = false;
-      for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) interior = interior || (touches[t].second & kInteriorFlag);
+      block_ids.clear();
+      for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) {
+        interior = interior || (touches[t].second & kInteriorFlag);
+        block_ids.push_back(touches[t].second & ~kInteriorFlag);
+      }
       if (interior) continue;
-      // Each quarter-block (4^3 voxels) keeps only the cones whose band can reach it.
+      // A block is one leaf node: made on its first band voxel, written directly, then handed to
+      // the thread's tree.
+      std::unique_ptr<Leaf> leaf;
+      auto write = [&](int i, int j, int l, double d) {
+        if (!leaf) leaf = std::make_unique<Leaf>(openvdb::Coord(bx * kBlock, by * kBlock, bz * kBlock), background, false);
+        leaf->setValueOn(static_cast<openvdb::Index>((i << 6) | (j << 3) | l), static_cast<float>(d));
+      };
+      // Coarse to fine: a quarter-block (4^3 voxels), then each pair-cube (2^3) in it, keeps only
+      // the cones that can decide a voxel there. The distance is 1-Lipschitz, so a cone farther
+      // from a cell's centre than the nearest cone plus the cell's diameter (plus the fillet's
+      // reach) is never the minimum, nor in a blend, at any voxel of that cell: the result is the
+      // same as testing every cone, only faster. Cells wholly outside the band, or wholly deeper
+      // inside than it, are skipped; the flood fill below signs them.
       constexpr int kSub = kBlock / 2;
-      const double sub_reach = std::sqrt(3.0) * (kSub / 2.0) * vs + background;
+      const double sub_half = std::sqrt(3.0) * (kSub / 2.0) * vs, pair_half = std::sqrt(3.0) * 0.5 * vs;
       for (int si = 0; si < kBlock; si += kSub)
         for (int sj = 0; sj < kBlock; sj += kSub)
           for (int sl = 0; sl < kBlock; sl += kSub) {
             const Vec3d centre(((bx * kBlock + si) + kSub / 2.0 - 0.5) * vs, ((by * kBlock + sj) + kSub / 2.0 - 0.5) * vs,
                                ((bz * kBlock + sl) + kSub / 2.0 - 0.5) * vs);
-            near.clear();
-            for (std::size_t t = starts[b]; t < starts[b + 1]; ++t) {
-              const std::uint32_t id = touches[t].second & ~kInteriorFlag;
-              if (cones[id].distance(centre) <= sub_reach) near.push_back(id);
-            }
-            if (near.empty()) continue;
-            for (int i = si; i < si + kSub; ++i)
-              for (int j = sj; j < sj + kSub; ++j)
-                for (int l = sl; l < sl + kSub; ++l) {
-                  const openvdb::Coord ijk(bx * kBlock + i, by * kBlock + j, bz * kBlock + l);
-                  const Vec3d p(ijk.x() * vs, ijk.y() * vs, ijk.z() * vs);
-                  // The nearest two cones; a fork blends them.
-                  double d = std::numeric_limits<double>::infinity(), second = d;
-                  std::uint32_t nearest = 0, next = 0;
-                  for (const std::uint32_t id : near) {
-                    const double e = cones[id].distance(p);
-                    if (e < d) {
-                      second = d, next = nearest;
-                      d = e, nearest = id;
-                    } else if (e < second) {
-                      second = e, next = id;
+            if (!keep(block_ids, centre, sub_half, near)) continue;
+            for (int pi = si; pi < si + kSub; pi += 2)
+              for (int pj = sj; pj < sj + kSub; pj += 2)
+                for (int pl = sl; pl < sl + kSub; pl += 2) {
+                  const Vec3d pair_centre((bx * kBlock + pi + 0.5) * vs, (by * kBlock + pj + 0.5) * vs, (bz * kBlock + pl + 0.5) * vs);
+                  if (!keep(near, pair_centre, pair_half, pair)) continue;
+                  if (fillet > 0 && pair.size() > 1) {
+                    for (int i = pi; i < pi + 2; ++i)
+                      for (int j = pj; j < pj + 2; ++j)
+                        for (int l = pl; l < pl + 2; ++l) {
+                          const openvdb::Coord ijk(bx * kBlock + i, by * kBlock + j, bz * kBlock + l);
+                          const double d = field(Vec3d(ijk.x() * vs, ijk.y() * vs, ijk.z() * vs));
+                          if (std::fabs(d) < background) write(i, j, l, d);
+                        }
+                    continue;
+                  }
+                  // No blend possible: the plain minimum, eight voxels at a time.
+                  double px[8], py[8], pz[8], d[8], e[8];
+                  for (int k = 0; k < 8; ++k) {
+                    px[k] = (bx * kBlock + pi + (k >> 2)) * vs;
+                    py[k] = (by * kBlock + pj + ((k >> 1) & 1)) * vs;
+                    pz[k] = (bz * kBlock + pl + (k & 1)) * vs;
+                    d[k] = std::numeric_limits<double>::infinity();
+                  }
+                  for (const std::uint32_t id : pair) {
+                    cones[id].distance8(px, py, pz, e);
+                    for (int k = 0; k < 8; ++k) d[k] = std::min(d[k], e[k]);
+                  }
+                  for (int k = 0; k < 8; ++k) {
+                    if (std::fabs(d[k]) < background) {
+                      write(pi + (k >> 2), pj + ((k >> 1) & 1), pl + (k & 1), d[k]);
                     }
                   }
-                  if (fillet > 0 && second < d + fillet && meet_at_fork(nearest, next)) d = smooth_min(d, second, fillet);
-                  if (std::fabs(d) < background) accessor.setValue(ijk, static_cast<float>(d));
                 }
           }
+      if (leaf) local.addLeaf(leaf.release());
     }
   });
   throw_if_interrupted();

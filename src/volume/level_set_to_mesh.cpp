@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "volume/distance_sampler.h"
 #include "volume/level_set_grid.h"
 
@@ -34,8 +35,55 @@ io::Mesh level_set_to_mesh(const LevelSet& level_set, const MeshingSettings& set
       mesh.triangles.push_back({q[1], q[3], q[2]});
     }
   }
+  relax_on_surface(level_set, mesh, settings.relax, settings.isovalue);
   set_normals_from_gradient(level_set, mesh);
   return mesh;
+}
+
+void relax_on_surface(const LevelSet& level_set, io::Mesh& mesh, int iterations, double isovalue) {
+  if (iterations <= 0 || mesh.positions.empty()) return;
+  const std::size_t n = mesh.positions.size();
+  // Neighbours in compressed rows; an edge is seen from both of its faces, so each neighbour
+  // appears twice, which weights them all alike.
+  std::vector<std::uint32_t> start(n + 1, 0), neighbour;
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) start[t[k] + 1] += 2;
+  }
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  neighbour.resize(start[n]);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      neighbour[fill[t[k]]++] = t[(k + 1) % 3];
+      neighbour[fill[t[k]]++] = t[(k + 2) % 3];
+    }
+  }
+  const DistanceSampler sampler(level_set);
+  std::vector<Vec3f> next(n);
+  for (int it = 0; it < iterations; ++it) {
+    throw_if_interrupted();
+    // Jacobi steps (every vertex reads the old positions), so threads cannot change the result.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+      for (std::size_t v = range.begin(); v != range.end(); ++v) {
+        Vec3d p(mesh.positions[v]);
+        if (start[v + 1] > start[v]) {
+          Vec3d centroid(0.0);
+          for (std::uint32_t k = start[v]; k < start[v + 1]; ++k) centroid += Vec3d(mesh.positions[neighbour[k]]);
+          centroid /= static_cast<double>(start[v + 1] - start[v]);
+          p += (centroid - p) * 0.5;
+        }
+        // Back onto the surface: two Newton steps along the gradient.
+        for (int step = 0; step < 2; ++step) {
+          const Vec3d g = sampler.gradient(p);
+          const double length = g.length();
+          if (!(length > 0)) break;
+          p -= g * ((sampler.distance(p) - isovalue) / (length * length));
+        }
+        next[v] = Vec3f(p);
+      }
+    });
+    mesh.positions.swap(next);
+  }
 }
 
 void set_normals_from_gradient(const LevelSet& level_set, io::Mesh& mesh) {

@@ -1,0 +1,95 @@
+#include "meshing/cleanup.h"
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <map>
+#include <numeric>
+#include <vector>
+
+namespace scatree::meshing {
+namespace {
+
+std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+
+}  // namespace
+
+CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
+  CleanupReport report;
+  const std::size_t n = mesh.positions.size();
+  if (n == 0) return report;
+
+  // Pieces by shared vertex.
+  std::vector<std::uint32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (const auto& t : mesh.triangles) {
+    for (int k = 1; k < 3; ++k) {
+      const std::uint32_t a = find(parent, t[0]), b = find(parent, t[k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::vector<std::size_t> faces_of(n, 0);
+  for (const auto& t : mesh.triangles) faces_of[find(parent, t[0])]++;
+  const std::size_t largest = static_cast<std::size_t>(std::max_element(faces_of.begin(), faces_of.end()) - faces_of.begin());
+  std::vector<char> keep_root(n, 0);
+  for (std::size_t r = 0; r < n; ++r) {
+    if (faces_of[r] == 0) continue;
+    if (faces_of[r] >= min_component_faces || r == largest) {
+      keep_root[r] = 1;
+    } else {
+      report.removed_components++;
+      report.removed_faces += faces_of[r];
+    }
+  }
+  if (report.removed_components > 0) {
+    std::vector<std::uint32_t> remap(n, UINT32_MAX);
+    io::Mesh kept;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!keep_root[find(parent, static_cast<std::uint32_t>(v))]) continue;
+      remap[v] = static_cast<std::uint32_t>(kept.positions.size());
+      kept.positions.push_back(mesh.positions[v]);
+      if (!mesh.normals.empty()) kept.normals.push_back(mesh.normals[v]);
+      if (!mesh.uvs.empty()) kept.uvs.push_back(mesh.uvs[v]);
+    }
+    for (const auto& t : mesh.triangles) {
+      if (remap[t[0]] != UINT32_MAX) kept.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+    }
+    mesh = std::move(kept);
+  }
+
+  // Vertices sharing one position.
+  std::map<std::array<float, 3>, std::vector<std::uint32_t>> at;
+  for (std::uint32_t v = 0; v < mesh.positions.size(); ++v) {
+    const Vec3f& p = mesh.positions[v];
+    at[{p.x, p.y, p.z}].push_back(v);
+  }
+  std::vector<char> shared(mesh.positions.size(), 0);
+  for (const auto& [position, group] : at) {
+    if (group.size() < 2) continue;
+    for (std::uint32_t v : group) shared[v] = 1;
+  }
+  std::vector<Vec3d> sum(mesh.positions.size(), Vec3d(0.0));
+  std::vector<int> count(mesh.positions.size(), 0);
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = t[k];
+      if (!shared[v]) continue;
+      // Each edge is seen from both of its faces, so every neighbour counts twice: no matter.
+      sum[v] += Vec3d(mesh.positions[t[(k + 1) % 3]]) + Vec3d(mesh.positions[t[(k + 2) % 3]]);
+      count[v] += 2;
+    }
+  }
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (!shared[v] || count[v] == 0) continue;
+    const Vec3d p(mesh.positions[v]);
+    const Vec3d centroid = sum[v] / static_cast<double>(count[v]);
+    mesh.positions[v] = Vec3f(p + (centroid - p) * 0.01);
+    report.separated_vertices++;
+  }
+  return report;
+}
+
+}  // namespace scatree::meshing

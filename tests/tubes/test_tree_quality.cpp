@@ -1,0 +1,113 @@
+// The meshing promise on a grown tree of a few thousand nodes: one closed, 2-manifold, outward,
+// genus-0 piece without self-intersections, every node inside; near the exact surface without
+// the fillet, smooth at the forks with it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "core/random.h"
+#include "meshing/cleanup.h"
+#include "meshing/mesh_checks.h"
+#include "sca/growth.h"
+#include "skeleton/skeleton.h"
+#include "tubes/tubes.h"
+#include "volume/level_set_to_mesh.h"
+#include "volume/shapes.h"
+
+using namespace scatree;
+
+namespace {
+
+constexpr double kVoxel = 0.0025;
+
+skeleton::Skeleton grown_tree() {
+  io::PointCloud points;
+  RandomStream random(11, "crown");
+  while (points.size() < 1500) {
+    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+    if (q.length2() > 1) continue;
+    points.push_back(Vec3f(Vec3d(0, 1.6, 0) + q * 0.7), 0.3f, 0.08f, 1.0f, 0.0f, 0);
+  }
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.03;
+  s.trunk = true;
+  s.bias = Vec3d(0, 0.1, 0);
+  skeleton::Skeleton tree = skeleton::smooth(sca::grow(input, s), 3, 0.5);
+  skeleton::PipeSettings pipe;
+  pipe.tip_radius = 0.004;
+  pipe.exponent = 2.5;
+  return skeleton::pipe_radii(tree, pipe);
+}
+
+// The fraction of edges whose two faces meet at more than `degrees` (by index, each edge once).
+double sharp_edge_fraction(const io::Mesh& mesh, double degrees) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::size_t>> faces_of;
+  std::vector<Vec3d> normal(mesh.triangles.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
+    normal[f] = ((b - a) % (c - a)).normalized();
+    for (int k = 0; k < 3; ++k) faces_of[std::minmax(t[k], t[(k + 1) % 3])].push_back(f);
+  }
+  std::size_t sharp = 0;
+  const double limit = std::cos(degrees * M_PI / 180.0);
+  for (const auto& [edge, faces] : faces_of) {
+    if (faces.size() == 2 && (normal[faces[0]] ^ normal[faces[1]]) < limit) ++sharp;
+  }
+  return static_cast<double>(sharp) / static_cast<double>(faces_of.size());
+}
+
+// |distance| from p to the exact union of round cones, over every segment.
+double union_distance(const skeleton::Skeleton& tree, const Vec3d& p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    const std::int32_t parent = tree.parent[i];
+    if (parent < 0) continue;
+    const auto q = static_cast<std::size_t>(parent);
+    d = std::min(d, tubes::round_cone_distance(p, tree.positions[q], tree.positions[i], tree.radius[q], tree.radius[i]));
+  }
+  return std::fabs(d);
+}
+
+}  // namespace
+
+TEST(TreeQuality, TheMeshIsOneClosedOutwardGenusZeroPieceWithoutSelfIntersections) {
+  const skeleton::Skeleton tree = grown_tree();
+  ASSERT_GT(tree.size(), 1000u);
+  // The radii stay above the min_twig_voxels floor, so the exact surface is the one voxelized.
+  for (float r : tree.radius) ASSERT_GE(r, 0.75 * kVoxel);
+  for (double fillet : {0.0, 0.004}) {
+    SCOPED_TRACE("fillet " + std::to_string(fillet));
+    tubes::TubeSettings settings;
+    settings.grid.voxel_size = kVoxel;
+    settings.fillet = fillet;
+    volume::MeshingSettings meshing;
+    meshing.relax = 2;
+    io::Mesh mesh = volume::level_set_to_mesh(tubes::skeleton_to_level_set(tree, settings), meshing);
+    meshing::clean_up(mesh, 16);
+    const meshing::MeshReport report = meshing::check_mesh(mesh, true);
+    EXPECT_TRUE(report.closed_manifold()) << report.boundary_edges << " boundary, " << report.non_manifold_edges
+                                          << " non-manifold edges, " << report.non_manifold_vertices << " non-manifold vertices";
+    EXPECT_EQ(report.components, 1u);
+    EXPECT_EQ(report.genus(), 0);
+    EXPECT_GT(report.volume, 0.0);
+    EXPECT_FALSE(report.self_intersects);
+    for (std::size_t i = 0; i < tree.size(); i += 7) {
+      ASSERT_GT(test::winding_number(mesh, tree.positions[i]), 0.5) << "node " << i;
+    }
+    if (fillet == 0.0) {
+      std::vector<double> error;
+      for (std::size_t v = 0; v < mesh.positions.size(); v += 13) error.push_back(union_distance(tree, Vec3d(mesh.positions[v])) / kVoxel);
+      std::sort(error.begin(), error.end());
+      EXPECT_LT(error[error.size() * 99 / 100], 0.25);
+    } else {
+      EXPECT_LT(sharp_edge_fraction(mesh, 40.0), 0.005);
+
+    }
+  }
+}
