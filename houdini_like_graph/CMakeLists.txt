@@ -20,10 +20,12 @@ add_library(scatree_nodes OBJECT
   nodes/convert_vdb.cpp
   nodes/file_mesh.cpp
   nodes/file_points.cpp
+  nodes/leaves.cpp
   nodes/merge.cpp
   nodes/null.cpp
   nodes/pipe_radii.cpp
   nodes/rop_geometry.cpp
+  nodes/rop_povray.cpp
   nodes/rop_skeleton.cpp
   nodes/rop_vdb.cpp
   nodes/sca_grow.cpp
@@ -40,4 +42,4 @@ add_library(scatree_nodes OBJECT
   nodes/vdb_reshape.cpp
   nodes/vdb_smooth_sdf.cpp
 )
-target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing scatree_sca scatree_skeleton scatree_tubes)
+target_link_libraries(scatree_nodes PUBLIC scatree_graph scatree_volume scatree_sampling scatree_meshing scatree_sca scatree_skeleton scatree_tubes scatree_render)

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,20 @@ struct NodeSpec;
 struct Limits {
   std::uint64_t max_voxels = 2'000'000'000ULL;  // per grid, over its bounding box (--max-voxels)
   std::uint64_t max_points = 100'000'000ULL;    // per point cloud (--max-points)
+};
+
+// What a whole run shares with the nodes it cooks: the graph's frame range and content hash, and
+// the work output nodes hand back to run after every frame has cooked (renders, --jobs at a time)
+// and the groups of files they finish with (contact sheets).
+struct RunShared {
+  int frame_start = 1, frame_end = 1;  // the graph's "frames", whatever --frame asks for
+  std::string graph_hash;              // hex content hash of the graph file
+  std::vector<std::pair<std::string, std::function<void()>>> jobs;  // (label, job)
+  struct Group {
+    std::vector<std::filesystem::path> files;
+    std::function<void(const std::vector<std::filesystem::path>&)> finish;
+  };
+  std::map<std::string, Group> groups;  // by key, in key order
 };
 
 class CookContext {
@@ -56,6 +72,22 @@ class CookContext {
   void wrote(const std::filesystem::path& file) { files_.push_back(file); }
   const std::vector<std::filesystem::path>& files() const { return files_; }
 
+  // The run's shared state; a context made outside a run (tests) has its own.
+  void share(RunShared* shared) { shared_ = shared; }
+  int frame_start() const { return shared_->frame_start; }
+  int frame_end() const { return shared_->frame_end; }
+  const std::string& graph_hash() const { return shared_->graph_hash; }
+  // Work to run once every frame has cooked, in parallel with other deferred work.
+  void defer(std::string label, std::function<void()> job) { shared_->jobs.emplace_back(std::move(label), std::move(job)); }
+  // Adds `file` to group `key`; after the deferred work, `finish` runs once with all of them.
+  void collect(const std::string& key, std::filesystem::path file,
+               std::function<void(const std::vector<std::filesystem::path>&)> finish) {
+    auto& group = shared_->groups[key];
+    group.files.push_back(std::move(file));
+    group.finish = std::move(finish);
+  }
+  const Where& where() const { return where_; }
+
   // Throws RuntimeError with file, line, node, type and (optionally) parameter.
   [[noreturn]] void fail(const std::string& message, const std::string& param = {}) const;
 
@@ -70,6 +102,8 @@ class CookContext {
   Where where_;
   Limits limits_;
   std::vector<std::filesystem::path> files_;
+  RunShared own_;
+  RunShared* shared_ = &own_;
 };
 
 // An error raised through CookContext::fail: its message is already complete.

@@ -1,6 +1,9 @@
 #include "houdini_like_graph/evaluator.h"
 
+#include <atomic>
 #include <chrono>
+#include <mutex>
+#include <thread>
 #include <cstdio>
 #include <set>
 #include <stdexcept>
@@ -26,7 +29,12 @@ struct Evaluator::Instance {
   bool hashed = false;
 };
 
-Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), options_(std::move(options)) {}
+Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), options_(std::move(options)) {
+  shared_.frame_start = graph_.frame_start;
+  shared_.frame_end = graph_.frame_end;
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(graph_.display_path, ec)) shared_.graph_hash = hash_file(graph_.display_path).hex();
+}
 Evaluator::~Evaluator() = default;
 
 void Evaluator::plan() {
@@ -197,6 +205,7 @@ DataPtr Evaluator::cook(Instance& instance) {
 
   const Where where = graph_.where(node);
   CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where, options_.limits);
+  context.share(&shared_);
   const auto start = std::chrono::steady_clock::now();
   DataPtr data;
   try {
@@ -225,6 +234,50 @@ DataPtr Evaluator::cook(Instance& instance) {
   return data;
 }
 
+void Evaluator::run_deferred() {
+  // Renders and other deferred work, --jobs at a time; the first failure stops the rest.
+  auto& jobs = shared_.jobs;
+  if (!jobs.empty()) {
+    const int workers = std::max(1, std::min<int>(options_.jobs > 0 ? options_.jobs : 1, static_cast<int>(jobs.size())));
+    std::atomic<std::size_t> next{0}, done{0};
+    std::mutex mutex;
+    std::exception_ptr failure;
+    auto work = [&] {
+      for (;;) {
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (failure) return;
+        }
+        const std::size_t k = next++;
+        if (k >= jobs.size()) return;
+        try {
+          const auto begin = std::chrono::steady_clock::now();
+          jobs[k].second();
+          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+          char line[96];
+          std::snprintf(line, sizeof(line), " in %.2f s (%zu of %zu)", seconds, ++done, jobs.size());
+          log_info(jobs[k].first + line);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+          return;
+        }
+      }
+    };
+    std::vector<std::thread> threads;
+    for (int w = 1; w < workers; ++w) threads.emplace_back(work);
+    work();
+    for (auto& t : threads) t.join();
+    jobs.clear();
+    if (failure) std::rethrow_exception(failure);
+  }
+  for (auto& [key, group] : shared_.groups) {
+    throw_if_interrupted();
+    group.finish(group.files);
+  }
+  shared_.groups.clear();
+}
+
 json Evaluator::run() {
   if (!planned_) plan();
   const auto start = std::chrono::steady_clock::now();
@@ -236,6 +289,7 @@ json Evaluator::run() {
       it = kept ? std::next(it) : results_.erase(it);
     }
   }
+  run_deferred();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::error_code ec;
   return {{"graph", fs::absolute(graph_.display_path, ec).lexically_normal().string()},

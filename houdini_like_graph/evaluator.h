@@ -27,6 +27,7 @@ struct RunOptions {
   std::vector<std::string> outputs;   // --node; empty: every rop_* node
   std::optional<std::filesystem::path> cache_folder;
   bool every_node = false;            // plan every node, needed or not (`scatree check`)
+  int jobs = 1;                       // deferred work (renders) run at once (--jobs)
   Limits limits;
 };
 
@@ -58,6 +59,8 @@ class Evaluator {
 
   const Graph& graph_;
   RunOptions options_;
+  void run_deferred();
+  RunShared shared_;
   std::vector<int> frames_;
   std::vector<const GraphNode*> outputs_;
   std::map<std::pair<std::string, int>, std::unique_ptr<Instance>> instances_;

@@ -52,3 +52,6 @@ add_test(NAME Usda.OpensInUsdAndMatchesTheObj
 add_executable(bench_tubes bench/bench_tubes.cpp)
 target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_meshing scatree_volume OpenVDB::openvdb benchmark::benchmark)
 set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+scatree_test(test_render render/test_render.cpp)
+target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)

@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
   run->add_option("--frames", frame_range, "cook the frames A-B (default: the graph's \"frames\")")->excludes(frame_option);
   run->add_option("--node", node_names, "cook this node instead of the rop_* nodes (repeatable)");
   run->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+  int jobs = 0;
+  run->add_option("--jobs", jobs, "renders run at once, one POV-Ray process each (default: all cores)")->check(CLI::Range(1, 1024));
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
   graph::Limits limits;
@@ -158,6 +160,7 @@ int main(int argc, char** argv) {
     options.frames = parse_frames(frame, frame_range);
     options.outputs = node_names;
     options.limits = limits;
+    options.jobs = jobs > 0 ? jobs : (threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()));
     if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
     evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
     evaluator->plan();

@@ -11,6 +11,7 @@ using Vec2f = Imath::V2f;
 using Vec3f = Imath::V3f;
 using Vec3d = Imath::V3d;
 using Mat44d = Imath::M44d;
+using Mat44f = Imath::M44f;
 
 constexpr double kPi = 3.14159265358979323846;
 inline double radians(double degrees) { return degrees * kPi / 180.0; }

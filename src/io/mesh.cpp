@@ -12,7 +12,7 @@
 namespace scatree::io {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '3'};
+constexpr char kMagic[8] = {'S', 'C', 'T', 'M', 'E', 'S', 'H', '4'};
 
 }  // namespace
 
@@ -33,6 +33,10 @@ void validate_mesh(const Mesh& mesh) {
   }
   if (!mesh.uvs.empty() && mesh.uvs.size() != mesh.positions.size()) {
     throw MeshError("the mesh has " + std::to_string(mesh.uvs.size()) + " texture coordinates for " +
+                    std::to_string(mesh.positions.size()) + " vertices");
+  }
+  if (!mesh.colors.empty() && mesh.colors.size() != mesh.positions.size()) {
+    throw MeshError("the mesh has " + std::to_string(mesh.colors.size()) + " colours for " +
                     std::to_string(mesh.positions.size()) + " vertices");
   }
   bool any_area = false;
@@ -78,7 +82,16 @@ Mesh merge_meshes(const std::vector<const Mesh*>& meshes) {
   // Normals survive a merge only if every part has them.
   const bool normals = std::all_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->normals.empty(); });
   const bool uvs = std::all_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->uvs.empty(); });
+  // Colours survive if any part has them; a part without gets mid grey.
+  const bool colors = std::any_of(meshes.begin(), meshes.end(), [](const Mesh* m) { return !m->colors.empty(); });
   for (const Mesh* mesh : meshes) {
+    if (colors) {
+      if (mesh->colors.empty()) {
+        out.colors.insert(out.colors.end(), mesh->positions.size(), Vec3f(0.5f));
+      } else {
+        out.colors.insert(out.colors.end(), mesh->colors.begin(), mesh->colors.end());
+      }
+    }
     if (normals) out.normals.insert(out.normals.end(), mesh->normals.begin(), mesh->normals.end());
     if (uvs) out.uvs.insert(out.uvs.end(), mesh->uvs.begin(), mesh->uvs.end());
     const auto offset = static_cast<std::uint32_t>(out.positions.size());
@@ -96,6 +109,7 @@ void write_mesh_binary(const Mesh& mesh, std::ostream& out) {
   write_array(out, mesh.triangles);
   write_array(out, mesh.normals);
   write_array(out, mesh.uvs);
+  write_array(out, mesh.colors);
 }
 
 Mesh read_mesh_binary(std::istream& in) {
@@ -107,6 +121,7 @@ Mesh read_mesh_binary(std::istream& in) {
   read_array(in, mesh.triangles, "mesh data");
   read_array(in, mesh.normals, "mesh data");
   read_array(in, mesh.uvs, "mesh data");
+  read_array(in, mesh.colors, "mesh data");
   return mesh;
 }
 

@@ -19,6 +19,7 @@ struct Mesh {
   std::vector<Triangle> triangles;
   std::vector<Vec3f> normals;  // per vertex, unit length; empty when the mesh has none
   std::vector<Vec2f> uvs;      // per vertex texture coordinates; empty when the mesh has none
+  std::vector<Vec3f> colors;   // per vertex linear RGB in [0, 1]; empty when the mesh has none
 };
 
 // A mesh that cannot be used: empty, non-finite, indices out of range, nothing but zero-area faces.

@@ -1,0 +1,154 @@
+// rop_povray: renders a turntable of the tree through POV-Ray into OpenEXR, with a contact sheet.
+#include <regex>
+#include <sstream>
+
+#include "core/hash.h"
+#include "core/log.h"
+#include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/registry.h"
+#include "meshing/decimate.h"
+#include "render/image.h"
+#include "render/povray.h"
+
+namespace scatree::graph {
+namespace fs = std::filesystem;
+namespace {
+
+// "turntable.0001.exr" -> "turntable": the name the frames share.
+std::string shared_stem(const fs::path& exr) {
+  std::string stem = exr.stem().string();
+  return std::regex_replace(stem, std::regex("[._]?[0-9]+$"), "");
+}
+
+Hash128 mesh_hash(const io::Mesh& m, const std::string& extra) {
+  Hasher h;
+  h.add(std::string_view(extra));
+  auto bytes = [&](const auto& v) {
+    h.add(std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0])));
+  };
+  bytes(m.positions), bytes(m.triangles), bytes(m.normals), bytes(m.uvs), bytes(m.colors);
+  return h.digest();
+}
+
+NodeSpec declare_rop_povray() {
+  NodeSpec spec("rop_povray",
+                "Renders the tree through POV-Ray 3.7 into half-float RGBA OpenEXR (+FE, alpha through +UA): the geometry in "
+                "one shared include (mesh2 with normals and UVs), a procedural bark, double-sided translucent leaves, a "
+                "ground disc that catches the shadow, a key area light without jitter and the sky through radiosity. The "
+                "camera orbits `degrees` over the graph's frame range, framed on the bounding sphere. Frames render after "
+                "cooking, --jobs at a time, one POV-Ray thread each (the same bytes on every run); each EXR gets "
+                "scatree:graph, scatree:seed, scatree:frame, scatree:camera and worldToCamera. A run of several frames "
+                "also writes <name>.contact.png beside them.");
+  spec.input("mesh", {DataKind::kMesh}, "the bark: convert_vdb's mesh, with UVs for the bark pattern")
+      .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node), coloured per vertex")
+      .outputs(DataKind::kNone)
+      .param(param::output_file("path", "$OUT/$OS.$F4.exr", "the frame's EXR; relative to $HIP").with_extensions({".exr"}))
+      .param(param::int2("resolution", {640, 360}, "image width and height").in("pixels"))
+      .param(param::choice("quality", "preview", {"preview", "final"}, "radiosity, light samples and antialiasing preset"))
+      .param(param::choice("bark", "oak", render::bark_style_names(), "procedural bark look"))
+      .param(param::number("uv_tile", 0.05, "world size of one bark pattern tile when the mesh has no UVs").above(0).at_most(1e6)
+                 .in("world units"))
+      .param(param::number("degrees", 360, "orbit over the graph's frame range").at_least(-36000).at_most(36000))
+      .param(param::number("start_angle", 0, "orbit angle at the first frame").at_least(-360).at_most(360).in("degrees"))
+      .param(param::number("elevation", 12, "camera height above the horizon").at_least(-89).at_most(89).in("degrees"))
+      .param(param::number("focal_length", 50, "lens, on a 36 mm film back").at_least(5).at_most(2000).in("mm"))
+      .param(param::integer("max_faces", 400000, "face budget for the bark: bigger meshes are decimated first (POV-Ray "
+                                                 "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
+                 .at_least(0).at_most(1000000000))
+      .param(param::flag("contact_sheet", true, "with several frames, write <name>.contact.png beside them"))
+      .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
+                 .at_most(2147483647));
+  spec.check_params = [](const nlohmann::json& p) {
+    const auto r = p["resolution"];
+    if (r[0].get<long long>() < 1 || r[1].get<long long>() < 1 || r[0].get<long long>() > 16384 || r[1].get<long long>() > 16384) {
+      throw ParamProblem("resolution", "expected a width and height from 1 to 16384 pixels");
+    }
+  };
+  spec.cooks([](CookContext& c) -> DataPtr {
+    render::find_povray();  // a missing POV-Ray fails now, not after every frame has cooked
+    io::Mesh bark = c.input_as<MeshData>(0).mesh();
+    const io::Mesh* leaves = c.input_count() > 1 ? &c.input_as<MeshData>(1).mesh() : nullptr;
+    const auto budget = static_cast<std::size_t>(c.integer("max_faces"));
+    const fs::path exr = c.path("path");
+    const fs::path folder = exr.parent_path();
+    fs::create_directories(folder);
+    const std::string stem = shared_stem(exr);
+    const std::string bark_style = c.text("bark");
+    const double uv_tile = c.number("uv_tile");
+
+    std::ostringstream key;
+    key << bark_style << "/" << uv_tile << "/" << budget;
+    Hash128 hash = mesh_hash(bark, key.str());
+    if (leaves) hash = Hasher().add(hash).add(mesh_hash(*leaves, "leaves")).digest();
+    const std::string include = stem + "." + hash.hex().substr(0, 16) + ".inc";
+    if (!fs::exists(folder / include)) {
+      if (budget > 0 && bark.triangles.size() > budget) bark = meshing::decimate(bark, budget);
+      render::write_geometry_include(folder / include, bark, leaves, bark_style, uv_tile);
+    }
+
+    render::FrameScene scene;
+    scene.include_name = include;
+    scene.leaves = leaves != nullptr && !leaves->triangles.empty();
+    scene.quality = c.text("quality");
+    const auto resolution = c.vec2("resolution");
+    scene.width = static_cast<int>(resolution[0]), scene.height = static_cast<int>(resolution[1]);
+    render::bounding_sphere({&bark, leaves}, scene.centre, scene.radius);
+    scene.ground_y = 1e300;
+    for (const Vec3f& p : bark.positions) scene.ground_y = std::min(scene.ground_y, static_cast<double>(p.y));
+    render::Orbit orbit;
+    orbit.degrees = c.number("degrees");
+    orbit.start = c.number("start_angle");
+    orbit.elevation = c.number("elevation");
+    orbit.focal_length = c.number("focal_length");
+    scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(), scene.width,
+                                        scene.height);
+    const fs::path pov = folder / ("." + exr.stem().string() + ".pov");
+    render::write_frame_scene(pov, scene);
+
+    render::ExrHeader header;
+    header.strings["scatree:graph"] = c.graph_hash();
+    header.ints["scatree:seed"] = static_cast<int>(c.integer("seed"));
+    header.ints["scatree:frame"] = c.frame();
+    char camera[256];
+    std::snprintf(camera, sizeof(camera), "{\"position\": [%.9g, %.9g, %.9g], \"look_at\": [%.9g, %.9g, %.9g], \"horizontal_fov\": %.9g}",
+                  scene.camera.position.x, scene.camera.position.y, scene.camera.position.z, scene.camera.look_at.x,
+                  scene.camera.look_at.y, scene.camera.look_at.z, scene.camera.horizontal_fov);
+    header.strings["scatree:camera"] = camera;
+    header.has_world_to_camera = true;
+    header.world_to_camera = scene.camera.world_to_camera;
+
+    const Where where = c.where();
+    c.defer("rendered " + exr.string(), [pov, exr, scene, header, where] {
+      try {
+        render::run_povray(pov, exr, scene, header);
+      } catch (const Interrupted&) {
+        throw;
+      } catch (const Error& e) {
+        std::error_code ec;
+        fs::remove(pov, ec);
+        throw RuntimeError(where.prefix() + e.what());
+      }
+      std::error_code ec;
+      fs::remove(pov, ec);
+    });
+    if (c.flag("contact_sheet")) {
+      const fs::path sheet = folder / (stem + ".contact.png");
+      c.collect("contact " + sheet.string(), exr, [sheet](const std::vector<fs::path>& frames) {
+        if (frames.size() < 2) return;
+        std::vector<render::Image> images;
+        for (const auto& f : frames) images.push_back(render::read_exr(f));
+        const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(frames.size()) * 1.5)));
+        render::write_png(sheet, render::contact_sheet(images, columns, std::min(320, images.front().width)));
+        log_info("wrote " + sheet.string());
+      });
+    }
+    c.wrote(exr);
+    return nullptr;
+  });
+  return spec;
+}
+
+}  // namespace
+}  // namespace scatree::graph
+
+SCATREE_REGISTER_NODE(scatree::graph::declare_rop_povray)

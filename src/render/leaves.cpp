@@ -1,0 +1,264 @@
+#include "render/leaves.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/random.h"
+
+namespace scatree::render {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Builder {
+  io::Mesh mesh;
+  std::uint32_t add(double x, double y) {
+    mesh.positions.emplace_back(static_cast<float>(x), static_cast<float>(y), 0.0f);
+    return static_cast<std::uint32_t>(mesh.positions.size() - 1);
+  }
+  void triangle(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    const Vec3f& p = mesh.positions[a];
+    const Vec3f& q = mesh.positions[b];
+    const Vec3f& r = mesh.positions[c];
+    const double area = (static_cast<double>(q.x) - p.x) * (static_cast<double>(r.y) - p.y) -
+                        (static_cast<double>(q.y) - p.y) * (static_cast<double>(r.x) - p.x);
+    if (area > 0) mesh.triangles.push_back({a, b, c});  // zero-area slivers at cusps are left out
+  }
+  // A fan from `centre` over points given counter-clockwise around it, closed.
+  void fan(double cx, double cy, const std::vector<std::pair<double, double>>& ring, bool closed) {
+    const std::uint32_t c = add(cx, cy);
+    std::vector<std::uint32_t> ids;
+    for (const auto& [x, y] : ring) ids.push_back(add(x, y));
+    for (std::size_t k = 0; k + 1 < ids.size(); ++k) triangle(c, ids[k], ids[k + 1]);
+    if (closed) triangle(c, ids.back(), ids.front());
+  }
+  void ellipse(double cx, double cy, double ax, double ay, int n) {
+    std::vector<std::pair<double, double>> ring;
+    for (int k = 0; k < n; ++k) {
+      const double t = 2 * kPi * k / n;
+      ring.emplace_back(cx + ax * std::cos(t), cy + ay * std::sin(t));
+    }
+    fan(cx, cy, ring, true);
+  }
+};
+
+// Lanceolate half width along the length t in [0, 1]: widest at a third.
+double lanceolate_half_width(double t) { return 0.9 * t * (1 - t) * (1 - t); }
+
+constexpr double kMapleDepth = 0.35;  // lobe depth of r = R (1 + m cos 5(theta - pi/2)), R = 0.5
+
+double fern_leaflet(int i) { return 0.22 * (1.0 - i / 9.0); }
+
+}  // namespace
+
+const std::vector<std::string>& leaf_shape_names() {
+  static const std::vector<std::string> names{"ellipse", "lanceolate", "heart", "maple", "needles", "round", "fan", "fern"};
+  return names;
+}
+
+LeafShape leaf_shape_from_name(const std::string& name) {
+  const auto& names = leaf_shape_names();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    std::string all;
+    for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
+    throw RuntimeError("unknown leaf shape '" + name + "', expected one of " + all);
+  }
+  return static_cast<LeafShape>(it - names.begin());
+}
+
+double leaf_shape_area(LeafShape shape) {
+  switch (shape) {
+    case LeafShape::kEllipse: return kPi * 0.25 * 0.5;
+    case LeafShape::kLanceolate: return 2 * 0.9 / 12.0;  // 2 * integral of 0.9 t (1 - t)^2
+    case LeafShape::kHeart: return 1.5 * kPi * 0.25;      // cardioid, a = 0.5
+    case LeafShape::kMaple: return kPi * 0.25 * (1 + kMapleDepth * kMapleDepth / 2);
+    case LeafShape::kNeedles: return 7 * 0.5 * 0.9 * 0.04;  // seven rhombi
+    case LeafShape::kRound: return kPi * 0.25;
+    case LeafShape::kFan: return 0.5 * (100.0 * kPi / 180.0);  // sector of radius 1, 100 degrees
+    case LeafShape::kFern: {
+      double area = 0.02;  // the rachis
+      for (int i = 0; i < 8; ++i) area += 2 * kPi * fern_leaflet(i) * 0.04;
+      return area;
+    }
+  }
+  return 0.0;
+}
+
+io::Mesh leaf_outline(LeafShape shape) {
+  Builder b;
+  switch (shape) {
+    case LeafShape::kEllipse: b.ellipse(0, 0.5, 0.25, 0.5, 96); break;
+    case LeafShape::kRound: b.ellipse(0, 0.5, 0.5, 0.5, 96); break;
+    case LeafShape::kLanceolate: {
+      constexpr int n = 64;
+      std::uint32_t left = b.add(0, 0), right = left;
+      for (int i = 1; i <= n; ++i) {
+        const double t = static_cast<double>(i) / n, h = lanceolate_half_width(t);
+        const std::uint32_t l = h > 0 ? b.add(-h, t) : b.add(0, t);
+        const std::uint32_t r = h > 0 ? b.add(h, t) : l;
+        b.triangle(left, right, r);
+        b.triangle(left, r, l);
+        left = l, right = r;
+      }
+      break;
+    }
+    case LeafShape::kHeart: {
+      // Cardioid r = a (1 + cos phi), phi from +y; the cusp (the notch of a cordate leaf) at the petiole.
+      std::vector<std::pair<double, double>> ring;
+      constexpr int n = 128;
+      for (int k = 0; k <= n; ++k) {
+        const double phi = kPi - 2 * kPi * k / n, r = 0.5 * (1 + std::cos(phi));
+        ring.emplace_back(r * std::sin(phi), r * std::cos(phi));
+      }
+      // The angle about the cusp is pi/2 - phi: phi decreasing runs counter-clockwise.
+      b.fan(0, 0, ring, false);
+      break;
+    }
+    case LeafShape::kMaple: {
+      const double cy = 0.5 * (1 - kMapleDepth);
+      std::vector<std::pair<double, double>> ring;
+      constexpr int n = 200;
+      for (int k = 0; k < n; ++k) {
+        const double t = 2 * kPi * k / n, r = 0.5 * (1 + kMapleDepth * std::cos(5 * (t - kPi / 2)));
+        ring.emplace_back(r * std::cos(t), cy + r * std::sin(t));
+      }
+      b.fan(0, cy, ring, true);
+      break;
+    }
+    case LeafShape::kNeedles:
+      for (int j = 0; j < 7; ++j) {
+        const double a = (-30.0 + 10.0 * j) * kPi / 180.0;
+        const double dx = std::sin(a), dy = std::cos(a), px = std::cos(a), py = -std::sin(a);
+        const std::uint32_t base = b.add(0.1 * dx, 0.1 * dy), tip = b.add(dx, dy);
+        const std::uint32_t right = b.add(0.55 * dx + 0.02 * px, 0.55 * dy + 0.02 * py);
+        const std::uint32_t left = b.add(0.55 * dx - 0.02 * px, 0.55 * dy - 0.02 * py);
+        b.triangle(base, right, tip);
+        b.triangle(base, tip, left);
+      }
+      break;
+    case LeafShape::kFan: {
+      std::vector<std::pair<double, double>> ring;
+      constexpr int n = 64;
+      for (int k = 0; k <= n; ++k) {
+        const double t = (40.0 + 100.0 * k / n) * kPi / 180.0;
+        ring.emplace_back(std::cos(t), std::sin(t));
+      }
+      b.fan(0, 0, ring, false);
+      break;
+    }
+    case LeafShape::kFern: {
+      const std::uint32_t a = b.add(-0.01, 0), c = b.add(0.01, 0), d = b.add(0.01, 1), e = b.add(-0.01, 1);
+      b.triangle(a, c, d);
+      b.triangle(a, d, e);
+      for (int i = 0; i < 8; ++i) {
+        const double y = 0.15 + 0.1 * i, ax = fern_leaflet(i);
+        b.ellipse(0.01 + ax, y, ax, 0.04, 48);
+        b.ellipse(-0.01 - ax, y, ax, 0.04, 48);
+      }
+      break;
+    }
+  }
+  return b.mesh;
+}
+
+Vec3f hsv_to_rgb(const Vec3d& hsv) {
+  const double h = (hsv.x - std::floor(hsv.x)) * 6.0, s = std::clamp(hsv.y, 0.0, 1.0), v = std::clamp(hsv.z, 0.0, 1.0);
+  const int i = static_cast<int>(h) % 6;
+  const double f = h - std::floor(h), p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
+  const double rgb[6][3] = {{v, t, p}, {q, v, p}, {p, v, t}, {p, q, v}, {t, p, v}, {v, p, q}};
+  return Vec3f(static_cast<float>(rgb[i][0]), static_cast<float>(rgb[i][1]), static_cast<float>(rgb[i][2]));
+}
+
+Vec3d rgb_to_hsv(const Vec3f& c) {
+  const double r = c.x, g = c.y, b = c.z, mx = std::max({r, g, b}), mn = std::min({r, g, b}), d = mx - mn;
+  double h = 0;
+  if (d > 0) {
+    if (mx == r) h = std::fmod((g - b) / d + 6.0, 6.0);
+    else if (mx == g) h = (b - r) / d + 2.0;
+    else h = (r - g) / d + 4.0;
+  }
+  return Vec3d(h / 6.0, mx > 0 ? d / mx : 0.0, mx);
+}
+
+io::Mesh make_leaves(const skeleton::Skeleton& tree, const LeafSettings& s) {
+  if (tree.size() == 0) throw RuntimeError("the skeleton has no nodes");
+  if (s.shapes.empty() || s.palette.empty()) throw RuntimeError("leaves need at least one shape and one colour");
+  struct Spot {
+    std::int32_t node;
+    Vec3d position;
+    double scale;
+    int type;
+  };
+  std::vector<Spot> spots;
+  if (s.where == LeafSettings::Where::kSpots) {
+    if (tree.leaves.empty()) {
+      throw RuntimeError("the skeleton has no leaf spots (give the attraction points a leaf_chance, or use where = tips)");
+    }
+    for (const auto& l : tree.leaves) spots.push_back({l.node, Vec3d(l.position), l.scale, l.type});
+  } else {
+    std::vector<char> has_child(tree.size(), 0);
+    for (std::int32_t p : tree.parent) {
+      if (p >= 0) has_child[static_cast<std::size_t>(p)] = 1;
+    }
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+      if (!has_child[i] && tree.parent[i] >= 0) spots.push_back({static_cast<std::int32_t>(i), tree.positions[i], 1.0, -1});
+    }
+  }
+  std::vector<io::Mesh> outlines;
+  for (LeafShape shape : s.shapes) outlines.push_back(leaf_outline(shape));
+  const Vec3d sun = s.sun.length() > 0 ? s.sun.normalized() : Vec3d(0, 1, 0);
+
+  io::Mesh out;
+  auto unit = [](RandomStream& r) {
+    for (;;) {
+      const Vec3d v(r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-1, 1));
+      const double l2 = v.length2();
+      if (l2 > 1e-6 && l2 <= 1) return v / std::sqrt(l2);
+    }
+  };
+  for (std::size_t i = 0; i < spots.size(); ++i) {
+    const Spot& spot = spots[i];
+    const auto node = static_cast<std::size_t>(spot.node);
+    const std::int32_t tree_id = tree.tree.empty() ? 0 : tree.tree[node];
+    RandomStream tree_draw = RandomStream::substream(s.seed ^ 0x7ea5ull, static_cast<std::uint64_t>(tree_id));
+    const Vec3d base = rgb_to_hsv(s.palette[tree_draw.uniform_int(s.palette.size())]);
+    // Growth direction at the node, so leaves lean outwards along their twig.
+    Vec3d along(0, 1, 0);
+    if (tree.parent[node] >= 0) {
+      const Vec3d d = tree.positions[node] - tree.positions[static_cast<std::size_t>(tree.parent[node])];
+      if (d.length() > 0) along = d.normalized();
+    }
+    const double bark = tree.radius.empty() ? 0.0 : tree.radius[node];
+    for (int k = 0; k < s.per_spot; ++k) {
+      RandomStream r = RandomStream::substream(s.seed, i * static_cast<std::uint64_t>(s.per_spot) + static_cast<std::uint64_t>(k));
+      const std::size_t which = spot.type >= 0 ? static_cast<std::size_t>(spot.type) % outlines.size()
+                                               : static_cast<std::size_t>(r.uniform_int(outlines.size()));
+      const double length = r.uniform(s.length_min, s.length_max) * spot.scale;
+      Vec3d n = unit(r) * (1.0 - s.sun_bias) + sun * s.sun_bias;
+      if (n.length() < 1e-6) n = sun;
+      n.normalize();
+      Vec3d axis = unit(r) + along;
+      axis -= n * (axis ^ n);
+      if (axis.length() < 1e-6) axis = std::fabs(n.x) < 0.9 ? Vec3d(1, 0, 0) % n : Vec3d(0, 1, 0) % n;
+      axis.normalize();
+      const Vec3d side = axis % n;
+      const Vec3d petiole = spot.position + axis * bark;
+      const Vec3d hsv = base + Vec3d(r.uniform(-1, 1) * s.hsv_jitter.x, r.uniform(-1, 1) * s.hsv_jitter.y, r.uniform(-1, 1) * s.hsv_jitter.z);
+      const Vec3f colour = hsv_to_rgb(hsv);
+      const io::Mesh& leaf = outlines[which];
+      const auto offset = static_cast<std::uint32_t>(out.positions.size());
+      for (const Vec3f& p : leaf.positions) {
+        out.positions.emplace_back(petiole + side * (p.x * length) + axis * (p.y * length));
+        out.normals.emplace_back(n);
+        out.uvs.emplace_back(p.x + 0.5f, p.y);
+        out.colors.push_back(colour);
+      }
+      for (const auto& t : leaf.triangles) out.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    }
+  }
+  return out;
+}
+
+}  // namespace scatree::render

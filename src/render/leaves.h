@@ -1,0 +1,44 @@
+// Leaf cards as real polygons in the leaf's outline (no alpha map needed), placed at a skeleton's
+// leaf spots or twig tips, with a seeded orientation, size and colour.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+#include "io/mesh.h"
+#include "skeleton/skeleton.h"
+
+namespace scatree::render {
+
+enum class LeafShape { kEllipse, kLanceolate, kHeart, kMaple, kNeedles, kRound, kFan, kFern };
+
+// The shape names, in enum order: ellipse lanceolate heart maple needles round fan fern.
+const std::vector<std::string>& leaf_shape_names();
+LeafShape leaf_shape_from_name(const std::string& name);  // throws RuntimeError for an unknown name
+
+// One leaf of length 1 in its own plane: the petiole at the origin, the tip towards +y, the
+// width along x. Counter-clockwise seen from +z. Polygons do not overlap one another.
+io::Mesh leaf_outline(LeafShape shape);
+// The exact area of the outline leaf_outline approximates (length 1).
+double leaf_shape_area(LeafShape shape);
+
+struct LeafSettings {
+  std::vector<LeafShape> shapes{LeafShape::kEllipse};  // a spot's type picks one (type mod count)
+  enum class Where { kSpots, kTips } where = Where::kSpots;
+  int per_spot = 1;                  // leaves at each spot or tip
+  double length_min = 0.05, length_max = 0.08;  // world units, times the spot's scale
+  Vec3d sun{0, 1, 0};                // direction towards the sun
+  double sun_bias = 0.5;             // 0: random facing; 1: faces the sun
+  std::vector<Vec3f> palette{Vec3f(0.18f, 0.35f, 0.08f)};  // linear RGB; each tree draws one
+  Vec3d hsv_jitter{0.03, 0.1, 0.15}; // per leaf, +/- in hue (turns), saturation and value
+  std::uint64_t seed = 0;
+};
+
+// Throws RuntimeError when the skeleton has no spots (Where::kSpots) or no nodes.
+io::Mesh make_leaves(const skeleton::Skeleton& skeleton, const LeafSettings& settings);
+
+Vec3f hsv_to_rgb(const Vec3d& hsv);
+Vec3d rgb_to_hsv(const Vec3f& rgb);
+
+}  // namespace scatree::render

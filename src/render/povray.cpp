@@ -1,0 +1,347 @@
+#include "render/povray.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+
+extern char** environ;
+
+namespace scatree::render {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The pigment, normal and finish of each bark look, in pattern units of one uv tile (u around,
+// v along the branch: pattern y runs along it).
+const std::map<std::string, std::string>& bark_styles() {
+  static const std::map<std::string, std::string> styles{
+      {"oak", "pigment { granite color_map { [0 rgb <0.16,0.11,0.07>] [0.6 rgb <0.28,0.2,0.13>] [1 rgb <0.38,0.3,0.2>] } scale <0.3,1.2,0.3> }\n"
+              "normal { wrinkles 1.2 scale <0.15,0.8,0.15> }\nfinish { ambient 0 diffuse 0.75 }"},
+      {"birch", "pigment { bozo turbulence 0.3 color_map { [0 rgb <0.08,0.08,0.07>] [0.18 rgb <0.08,0.08,0.07>] [0.22 rgb <0.85,0.83,0.78>] [1 rgb <0.92,0.9,0.86>] } scale <0.6,0.06,0.6> }\n"
+                "normal { bumps 0.2 scale 0.05 }\nfinish { ambient 0 diffuse 0.8 specular 0.05 }"},
+      {"pine", "pigment { crackle color_map { [0 rgb <0.1,0.05,0.03>] [0.08 rgb <0.1,0.05,0.03>] [0.12 rgb <0.45,0.22,0.12>] [1 rgb <0.55,0.3,0.16>] } scale <0.25,0.5,0.25> }\n"
+               "normal { crackle 1.0 scale <0.25,0.5,0.25> }\nfinish { ambient 0 diffuse 0.75 }"},
+      {"beech", "pigment { bozo color_map { [0 rgb <0.42,0.42,0.4>] [1 rgb <0.55,0.54,0.5>] } scale 0.4 }\n"
+                "normal { bumps 0.08 scale 0.1 }\nfinish { ambient 0 diffuse 0.8 specular 0.08 roughness 0.05 }"},
+      {"cherry", "pigment { gradient y turbulence 0.2 color_map { [0 rgb <0.25,0.08,0.06>] [0.85 rgb <0.32,0.1,0.08>] [0.9 rgb <0.6,0.45,0.35>] [1 rgb <0.32,0.1,0.08>] } scale 0.12 }\n"
+                 "normal { gradient y 0.3 scale 0.12 }\nfinish { ambient 0 diffuse 0.7 specular 0.2 roughness 0.03 }"},
+      {"plane", "pigment { crackle form <1,0,0> color_map { [0 rgb <0.5,0.5,0.38>] [0.4 rgb <0.68,0.66,0.52>] [0.7 rgb <0.4,0.42,0.3>] [1 rgb <0.8,0.78,0.66>] } scale 0.35 }\n"
+                "normal { crackle 0.2 scale 0.35 }\nfinish { ambient 0 diffuse 0.8 }"},
+      {"palm", "pigment { gradient y color_map { [0 rgb <0.3,0.24,0.16>] [0.7 rgb <0.42,0.35,0.24>] [1 rgb <0.2,0.15,0.1>] } scale 0.2 }\n"
+               "normal { gradient y 0.8 scale 0.2 }\nfinish { ambient 0 diffuse 0.75 }"},
+      {"elder", "pigment { wrinkles color_map { [0 rgb <0.12,0.11,0.1>] [1 rgb <0.3,0.28,0.25>] } scale <0.2,0.6,0.2> }\n"
+                "normal { wrinkles 1.5 scale <0.1,0.5,0.1> }\nfinish { ambient 0 diffuse 0.7 }"},
+      {"mossy", "pigment { bozo turbulence 0.6 color_map { [0 rgb <0.2,0.15,0.1>] [0.55 rgb <0.25,0.19,0.12>] [0.65 rgb <0.18,0.3,0.08>] [1 rgb <0.22,0.4,0.1>] } scale 0.5 }\n"
+                "normal { granite 0.4 scale 0.3 }\nfinish { ambient 0 diffuse 0.8 }"},
+      {"ghost", "pigment { marble turbulence 0.8 color_map { [0 rgb <0.75,0.8,0.9>] [1 rgb <0.95,0.97,1>] } scale 0.7 }\n"
+                "normal { bumps 0.1 scale 0.2 }\nfinish { ambient 0 diffuse 0.6 specular 0.5 roughness 0.01 reflection 0.05 }"},
+  };
+  return styles;
+}
+
+std::string vec(double x, double y, double z) {
+  char buffer[96];
+  // POV-Ray is left-handed: z is mirrored, so the picture is not.
+  std::snprintf(buffer, sizeof(buffer), "<%.5g,%.5g,%.5g>", x, y, -z);
+  return buffer;
+}
+std::string vec(const Vec3d& v) { return vec(v.x, v.y, v.z); }
+
+void write_mesh2(std::ostream& out, const io::Mesh& mesh, bool texture_per_face, const std::vector<int>& face_texture) {
+  char buffer[96];
+  out << "mesh2 {\n vertex_vectors { " << mesh.positions.size();
+  for (const Vec3f& p : mesh.positions) out << ",\n" << vec(p.x, p.y, p.z);
+  out << " }\n";
+  if (!mesh.normals.empty()) {
+    out << " normal_vectors { " << mesh.normals.size();
+    for (const Vec3f& n : mesh.normals) out << ",\n" << vec(n.x, n.y, n.z);
+    out << " }\n";
+  }
+  if (!mesh.uvs.empty()) {
+    out << " uv_vectors { " << mesh.uvs.size();
+    for (const Vec2f& t : mesh.uvs) {
+      std::snprintf(buffer, sizeof(buffer), ",\n<%.5g,%.5g>", t.x, t.y);
+      out << buffer;
+    }
+    out << " }\n";
+  }
+  if (texture_per_face) out << " texture_list { TEXTURES }\n";
+  // The mirrored z flips handedness, so the vertex order is reversed to keep the same winding.
+  out << " face_indices { " << mesh.triangles.size();
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    if (texture_per_face) {
+      std::snprintf(buffer, sizeof(buffer), ",\n<%u,%u,%u>,%d", t[0], t[2], t[1], face_texture[f]);
+    } else {
+      std::snprintf(buffer, sizeof(buffer), ",\n<%u,%u,%u>", t[0], t[2], t[1]);
+    }
+    out << buffer;
+  }
+  out << " }\n";
+}
+
+}  // namespace
+
+const std::vector<std::string>& bark_style_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const auto& [name, sdl] : bark_styles()) n.push_back(name);
+    return n;
+  }();
+  return names;
+}
+
+void bounding_sphere(const std::vector<const io::Mesh*>& meshes, Vec3d& centre, double& radius) {
+  Vec3d lo(1e300), hi(-1e300);
+  for (const io::Mesh* m : meshes) {
+    if (!m) continue;
+    for (const Vec3f& p : m->positions) {
+      lo = Vec3d(std::min(lo.x, double(p.x)), std::min(lo.y, double(p.y)), std::min(lo.z, double(p.z)));
+      hi = Vec3d(std::max(hi.x, double(p.x)), std::max(hi.y, double(p.y)), std::max(hi.z, double(p.z)));
+    }
+  }
+  if (lo.x > hi.x) throw RuntimeError("nothing to frame: the meshes are empty");
+  centre = (lo + hi) * 0.5;
+  radius = std::max((hi - lo).length() * 0.5, 1e-6);
+}
+
+Camera orbit_camera(const Orbit& orbit, const Vec3d& centre, double radius, int frame, int first, int last, int width, int height) {
+  const int count = std::max(1, last - first + 1);
+  const double turn = (orbit.start + orbit.degrees * static_cast<double>(frame - first) / count) * kPi / 180.0;
+  const double elevation = orbit.elevation * kPi / 180.0;
+  const double hfov = 2.0 * std::atan(18.0 / orbit.focal_length);
+  const double vfov = 2.0 * std::atan(std::tan(hfov / 2) * height / width);
+  const double distance = radius * orbit.margin / std::sin(std::min(hfov, vfov) / 2);
+  Camera c;
+  c.look_at = centre;
+  c.position = centre + Vec3d(std::cos(elevation) * std::sin(turn), std::sin(elevation), std::cos(elevation) * std::cos(turn)) * distance;
+  c.horizontal_fov = hfov * 180.0 / kPi;
+  // Right-handed camera frame looking down -z.
+  const Vec3d back = (c.position - c.look_at).normalized();
+  const Vec3d right = (Vec3d(0, 1, 0) % back).normalized();
+  const Vec3d up = back % right;
+  Mat44d camera_to_world(right.x, right.y, right.z, 0, up.x, up.y, up.z, 0, back.x, back.y, back.z, 0, c.position.x, c.position.y,
+                         c.position.z, 1);
+  const Mat44d world_to_camera = camera_to_world.inverse();
+  for (int r = 0; r < 4; ++r)
+    for (int k = 0; k < 4; ++k) c.world_to_camera[r][k] = static_cast<float>(world_to_camera[r][k]);
+  return c;
+}
+
+void write_geometry_include(const fs::path& path, const io::Mesh& bark, const io::Mesh* leaves, const std::string& bark_style,
+                            double uv_tile) {
+  const auto style = bark_styles().find(bark_style);
+  if (style == bark_styles().end()) {
+    std::string all;
+    for (const auto& n : bark_style_names()) all += (all.empty() ? "" : ", ") + n;
+    throw RuntimeError("unknown bark '" + bark_style + "', expected one of " + all);
+  }
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temporary_path());
+    out << "// scatree geometry: the bark and the leaves, shared by every frame's scene.\n";
+    const bool uv = !bark.uvs.empty();
+    char scale[64];
+    std::snprintf(scale, sizeof(scale), "%.5g", uv ? 1.0 : uv_tile);
+    out << "#declare Scatree_Bark_Texture = texture {" << (uv ? " uv_mapping" : "") << "\n" << style->second << "\n"
+        << (uv ? "" : std::string("scale ") + scale + "\n") << "}\n";
+    out << "#declare Scatree_Bark = ";
+    write_mesh2(out, bark, false, {});
+    out << " texture { Scatree_Bark_Texture }\n}\n";
+    if (leaves && !leaves->triangles.empty()) {
+      // Leaf colours, rounded to 1/64, as one texture each.
+      std::map<std::array<int, 3>, int> index;
+      std::vector<int> face_texture;
+      for (const auto& t : leaves->triangles) {
+        const Vec3f c = leaves->colors.empty() ? Vec3f(0.2f, 0.4f, 0.1f) : leaves->colors[t[0]];
+        const std::array<int, 3> key{static_cast<int>(std::lround(c.x * 64)), static_cast<int>(std::lround(c.y * 64)),
+                                     static_cast<int>(std::lround(c.z * 64))};
+        face_texture.push_back(index.emplace(key, static_cast<int>(index.size())).first->second);
+      }
+      std::vector<std::array<int, 3>> colours(index.size());
+      for (const auto& [key, i] : index) colours[static_cast<std::size_t>(i)] = key;
+      std::ostringstream list;
+      list << colours.size();
+      for (const auto& c : colours) {
+        char buffer[160];
+        // Double-sided and translucent: light through the back face (diffuse back amount).
+        std::snprintf(buffer, sizeof(buffer), ",\n texture { pigment { rgb <%.4g,%.4g,%.4g> } finish { ambient 0 diffuse 0.65, 0.35 specular 0.04 } }",
+                      c[0] / 64.0, c[1] / 64.0, c[2] / 64.0);
+        list << buffer;
+      }
+      std::ostringstream body;
+      write_mesh2(body, *leaves, true, face_texture);
+      std::string text = body.str();
+      text.replace(text.find("TEXTURES"), 8, list.str());
+      out << "#declare Scatree_Leaves = " << text << " double_illuminate\n}\n";
+    }
+    if (!out.flush()) throw RuntimeError("cannot write " + path.string());
+  }
+  file.commit();
+}
+
+void write_frame_scene(const fs::path& path, const FrameScene& s) {
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temporary_path());
+    const bool final_quality = s.quality == "final";
+    char buffer[512];
+    out << "#version 3.7;\n";
+    // Radiosity without jitter-dependent sampling differences between runs: fixed counts.
+    std::snprintf(buffer, sizeof(buffer),
+                  "global_settings { assumed_gamma 1.0 max_trace_level 8\n radiosity { count %d error_bound %.3g recursion_limit %d "
+                  "pretrace_start 0.08 pretrace_end %.3g nearest_count %d low_error_factor 0.5 } }\n",
+                  final_quality ? 400 : 40, final_quality ? 0.4 : 1.6, final_quality ? 2 : 1, final_quality ? 0.005 : 0.04,
+                  final_quality ? 10 : 5);
+    out << buffer;
+    out << "#include \"" << s.include_name << "\"\n";
+    // The sky: the background lights the scene through radiosity; +UA keeps it transparent.
+    out << "background { rgbt <0.55,0.68,0.9,1> }\n";
+    std::snprintf(buffer, sizeof(buffer), "camera { perspective location %s look_at %s right x*%d/%d angle %.6g }\n",
+                  vec(s.camera.position).c_str(), vec(s.camera.look_at).c_str(), s.width, s.height, s.camera.horizontal_fov);
+    out << buffer;
+    // Key: an area light up and to one side, no jitter, so every run gives the same pixels.
+    const Vec3d key = s.centre + Vec3d(0.6, 1.0, 0.5).normalized() * (s.radius * 6);
+    const double size = s.radius * 0.8;
+    std::snprintf(buffer, sizeof(buffer),
+                  "light_source { %s color rgb <1.25,1.2,1.1> area_light <%.5g,0,0>, <0,0,%.5g>, %d, %d adaptive 1 circular orient }\n",
+                  vec(key).c_str(), size, size, final_quality ? 8 : 4, final_quality ? 8 : 4);
+    out << buffer;
+    out << "object { Scatree_Bark }\n";
+    if (s.leaves) out << "object { Scatree_Leaves }\n";
+    // The ground catches the tree's shadow on a disc that fades to transparent at its rim.
+    std::snprintf(buffer, sizeof(buffer),
+                  "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
+                  " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
+                  s.radius * 1.6, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
+    out << buffer;
+    if (!out.flush()) throw RuntimeError("cannot write " + path.string());
+  }
+  file.commit();
+}
+
+fs::path find_povray() {
+  if (const char* explicit_path = std::getenv("SCATREE_POVRAY"); explicit_path && *explicit_path) {
+    if (::access(explicit_path, X_OK) == 0) return explicit_path;
+    throw RuntimeError(std::string("SCATREE_POVRAY is ") + explicit_path + ", which is not an executable program");
+  }
+  if (const char* path = std::getenv("PATH")) {
+    std::stringstream folders(path);
+    std::string folder;
+    while (std::getline(folders, folder, ':')) {
+      if (folder.empty()) continue;
+      const fs::path candidate = fs::path(folder) / "povray";
+      if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    }
+  }
+  throw RuntimeError("POV-Ray is not installed (no povray on PATH): install the Debian package povray (apt-get install povray)");
+}
+
+void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, const ExrHeader& header) {
+  const fs::path program = find_povray();
+  const fs::path folder = pov.parent_path().empty() ? fs::path(".") : pov.parent_path();
+  // POV-Ray writes into a temporary name beside the scene; scatree writes the final EXR.
+  const std::string stem = "." + exr.stem().string() + ".pov-" + std::to_string(::getpid());
+  const fs::path rendered = folder / (stem + ".exr");
+  const fs::path log = folder / (stem + ".log");
+  std::vector<std::string> args{program.string(),
+                                "+I" + pov.filename().string(),
+                                "+O" + rendered.filename().string(),
+                                "+FE",
+                                "+UA",
+                                "+W" + std::to_string(s.width),
+                                "+H" + std::to_string(s.height),
+                                "-D",
+                                "-J",
+                                "+WT1",
+                                s.quality == "final" ? "+A0.05" : "+A0.3",
+                                s.quality == "final" ? "+R3" : "+R2",
+                                "+AM2",
+                                "-GA",
+                                "+GF" + log.filename().string(),
+                                "+GW" + log.filename().string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  const std::string log_path = (folder / (stem + ".out")).string();
+  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  // posix_spawn has no chdir before glibc 2.29's _np extension; Debian 12 has glibc 2.36.
+  posix_spawn_file_actions_addchdir_np(&actions, folder.c_str());
+  pid_t child = 0;
+  const int spawned = posix_spawn(&child, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw RuntimeError("cannot start " + program.string() + ": " + std::strerror(spawned));
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  auto tail = [&]() {
+    std::deque<std::string> last;
+    for (const fs::path& file : {log, fs::path(log_path)}) {
+      std::ifstream in(file);
+      std::string line;
+      while (std::getline(in, line)) {
+        // Progress lines are carriage-return runs; keep what follows the last one.
+        if (auto cr = line.rfind('\r'); cr != std::string::npos) line = line.substr(cr + 1);
+        if (line.empty()) continue;
+        last.push_back(line);
+        if (last.size() > 12) last.pop_front();
+      }
+    }
+    std::string text;
+    for (const auto& l : last) text += "\n  povray: " + l;
+    return text;
+  };
+  std::error_code ec;
+  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && fs::exists(rendered, ec);
+  if (!ok) {
+    const std::string lines = tail();
+    fs::remove(rendered, ec);
+    fs::remove(log, ec);
+    fs::remove(log_path, ec);
+    throw_if_interrupted();
+    throw RuntimeError("POV-Ray failed on " + pov.string() +
+                       (WIFEXITED(status) ? " (exit status " + std::to_string(WEXITSTATUS(status)) + ")" : " (killed by a signal)") +
+                       lines);
+  }
+  fs::remove(log, ec);
+  fs::remove(log_path, ec);
+  try {
+    ExrHeader own;
+    const Image image = read_exr(rendered, &own);
+    own.strings.erase("creation");
+    for (const char* drop : {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+                             "screenWindowCenter", "screenWindowWidth"}) {
+      own.strings.erase(drop);
+    }
+    for (const auto& [k, v] : header.strings) own.strings[k] = v;
+    for (const auto& [k, v] : header.ints) own.ints[k] = v;
+    own.has_world_to_camera = header.has_world_to_camera;
+    own.world_to_camera = header.world_to_camera;
+    write_exr(exr, image, own);
+  } catch (...) {
+    fs::remove(rendered, ec);
+    throw;
+  }
+  fs::remove(rendered, ec);
+}
+
+}  // namespace scatree::render

@@ -1,0 +1,69 @@
+// Rendering through POV-Ray 3.7: one shared include file with the geometry (mesh2 with normals
+// and UVs), one small scene file per frame (camera on an orbit, lights, ground), POV-Ray run
+// headless into OpenEXR with alpha, then scatree's own header attributes added.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+#include "io/mesh.h"
+#include "render/image.h"
+
+namespace scatree::render {
+
+// The procedural bark looks, by name: oak birch pine beech cherry plane palm elder mossy ghost.
+const std::vector<std::string>& bark_style_names();
+
+struct Orbit {
+  double degrees = 360.0;     // turned over the frame range
+  double start = 0.0;         // degrees at the first frame
+  double elevation = 12.0;    // degrees above the horizon
+  double focal_length = 50.0; // mm, on a 36 mm wide film back
+  double margin = 1.08;       // framing around the bounding sphere
+};
+
+struct Camera {
+  Vec3d position, look_at;
+  double horizontal_fov = 0.0;  // degrees
+  Mat44f world_to_camera;       // right-handed, looking down -z
+};
+
+// The camera for `frame` of [first, last]: the orbit spread so that the last frame does not
+// repeat the first; framed on the sphere (centre, radius) for a width x height image.
+Camera orbit_camera(const Orbit& orbit, const Vec3d& centre, double radius, int frame, int first, int last, int width, int height);
+
+// Bounding sphere (centre and radius) of the meshes' vertices, from their bounding box.
+void bounding_sphere(const std::vector<const io::Mesh*>& meshes, Vec3d& centre, double& radius);
+
+// Writes `Scatree_Bark` and (with leaves) `Scatree_Leaves` as mesh2 objects, numbers in %.5g.
+// Leaves take their colours from the mesh's per-vertex colours through a texture list.
+void write_geometry_include(const std::filesystem::path& path, const io::Mesh& bark, const io::Mesh* leaves,
+                            const std::string& bark_style, double uv_tile);
+
+struct FrameScene {
+  std::string include_name;  // file name of the include, beside the scene file
+  Camera camera;
+  Vec3d centre;              // of the tree, for the ground and the light
+  double radius = 1.0;
+  double ground_y = 0.0;
+  bool leaves = false;
+  std::string quality = "preview";  // or "final"
+  int width = 640, height = 360;
+};
+
+void write_frame_scene(const std::filesystem::path& path, const FrameScene& scene);
+
+// The povray program: $SCATREE_POVRAY if set, else `povray` on PATH. Throws RuntimeError naming
+// the Debian package when there is none.
+std::filesystem::path find_povray();
+
+// Renders scene file `pov` (in its own folder, which POV-Ray's I/O restrictions allow) into the
+// EXR `exr` with alpha, one render thread (bit for bit the same on every run). On failure the
+// error holds POV-Ray's last log lines and no EXR is left behind.
+// `header` is written into the EXR with POV-Ray's own attributes (less its creation time).
+void run_povray(const std::filesystem::path& pov, const std::filesystem::path& exr, const FrameScene& scene,
+                const ExrHeader& header);
+
+}  // namespace scatree::render

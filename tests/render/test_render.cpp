@@ -1,0 +1,196 @@
+// Leaves, images and POV-Ray renders (issue 6), through the real POV-Ray and OpenEXR.
+#include <gtest/gtest.h>
+
+#include <ImfChannelList.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfStringAttribute.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "core/hash.h"
+#include "render/image.h"
+#include "render/leaves.h"
+#include "render/povray.h"
+#include "support/support.h"
+
+using namespace scatree;
+namespace fs = std::filesystem;
+
+namespace {
+
+double mesh_area(const io::Mesh& m) {
+  double area = 0;
+  for (const auto& t : m.triangles) {
+    const Vec3d a(m.positions[t[0]]), b(m.positions[t[1]]), c(m.positions[t[2]]);
+    area += 0.5 * ((b - a) % (c - a)).length();
+  }
+  return area;
+}
+
+// A small leafy tree turning over frames 1-2, rendered at 64x36.
+const char* kGraph = R"({
+  "format": "scatree-graph/1",
+  "vars": {"SEED": 5},
+  "frames": [1, 2],
+  "nodes": {
+    "ball":   {"type": "sphere", "params": {"radius": 0.5, "center": [0, 1.4, 0], "voxel_size": 0.05}},
+    "pts":    {"type": "scatter", "inputs": ["ball"], "params": {"count": 400, "seed": "$SEED", "influence_radius": 0.4,
+               "kill_distance": 0.1, "leaf_chance": 0.5}},
+    "tree":   {"type": "sca_grow", "inputs": {"attractors": "pts"}, "params": {"segment_length": 0.06, "seed": "$SEED"}},
+    "radii":  {"type": "pipe_radii", "inputs": ["tree"], "params": {"tip_radius": 0.01}},
+    "tubes":  {"type": "vdb_from_skeleton", "inputs": ["radii"], "params": {"voxel_size": 0.012}},
+    "mesh":   {"type": "convert_vdb", "inputs": {"volume": "tubes", "skeleton": "radii"}, "params": {"adaptivity": 0.3}},
+    "leaf":   {"type": "leaves", "inputs": ["radii"], "params": {"shapes": "ellipse, maple", "size": [0.08, 0.12]}},
+    "render": {"type": "rop_povray", "inputs": {"mesh": "mesh", "leaves": "leaf"},
+               "params": {"path": "$OUT/turn.$F4.exr", "resolution": [64, 36], "degrees": 90, "seed": "$SEED"}}
+  }
+})";
+
+class RenderTest : public test::ScratchTest {};
+
+}  // namespace
+
+TEST(Leaves, EveryShapeHasItsExpectedArea) {
+  for (std::size_t k = 0; k < render::leaf_shape_names().size(); ++k) {
+    const auto shape = static_cast<render::LeafShape>(k);
+    SCOPED_TRACE(render::leaf_shape_names()[k]);
+    const io::Mesh outline = render::leaf_outline(shape);
+    ASSERT_FALSE(outline.triangles.empty());
+    // Polygons inscribed in the curves: slightly under the exact area, never over by much.
+    EXPECT_NEAR(mesh_area(outline), render::leaf_shape_area(shape), 0.01 * render::leaf_shape_area(shape));
+    // Counter-clockwise seen from +z: every face's normal points up.
+    for (const auto& t : outline.triangles) {
+      const Vec3d a(outline.positions[t[0]]), b(outline.positions[t[1]]), c(outline.positions[t[2]]);
+      ASSERT_GT(((b - a) % (c - a)).z, 0.0);
+    }
+  }
+  EXPECT_GE(render::leaf_shape_names().size(), 8u);
+  EXPECT_THROW(render::leaf_shape_from_name("banana"), RuntimeError);
+}
+
+TEST(Leaves, CardsScaleWithTheirLengthAndFaceTheSun) {
+  skeleton::Skeleton tree;
+  tree.add_node(Vec3d(0, 0, 0), -1, true, 0, 0);
+  for (int i = 1; i <= 20; ++i) tree.add_node(Vec3d(0, 0.1 * i, 0), i - 1, false, 0, i);
+  tree.radius.assign(tree.size(), 0.01f);
+  for (int i = 1; i <= 20; ++i) {
+    skeleton::LeafSpot spot;
+    spot.node = i;
+    spot.position = Vec3f(0, 0.1f * i, 0);
+    tree.leaves.push_back(spot);
+  }
+  render::LeafSettings s;
+  s.shapes = {render::LeafShape::kRound};
+  s.length_min = s.length_max = 0.2;
+  s.sun_bias = 1.0;
+  const io::Mesh leaves = render::make_leaves(tree, s);
+  EXPECT_NEAR(mesh_area(leaves), 20 * 0.04 * render::leaf_shape_area(render::LeafShape::kRound), 0.02 * 20 * 0.04 * 0.785);
+  for (const Vec3f& n : leaves.normals) EXPECT_NEAR(n.y, 1.0f, 1e-5f);
+  ASSERT_EQ(leaves.colors.size(), leaves.positions.size());
+  s.where = render::LeafSettings::Where::kSpots;
+  tree.leaves.clear();
+  EXPECT_THROW(render::make_leaves(tree, s), RuntimeError);
+}
+
+TEST_F(RenderTest, TwoFramesRenderIntoHalfRgbaExrsWithTheTreeInAlphaAndTheirHeaders) {
+  test::write_text(dir_ / "g.json", kGraph);
+  const test::Result r = test::run_scatree({"run", (dir_ / "g.json").string(), "--jobs", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<render::Image> frames;
+  for (int f : {1, 2}) {
+    const fs::path exr = dir_ / "out" / ("turn.000" + std::to_string(f) + ".exr");
+    ASSERT_TRUE(fs::exists(exr));
+    Imf::InputFile file(exr.c_str());
+    for (const char* channel : {"R", "G", "B", "A"}) {
+      const Imf::Channel* c = file.header().channels().findChannel(channel);
+      ASSERT_NE(c, nullptr) << channel;
+      EXPECT_EQ(c->type, Imf::HALF) << channel;
+    }
+    const auto* graph = file.header().findTypedAttribute<Imf::StringAttribute>("scatree:graph");
+    ASSERT_NE(graph, nullptr);
+    EXPECT_EQ(graph->value(), hash_file(dir_ / "g.json").hex());
+    const auto* frame = file.header().findTypedAttribute<Imf::IntAttribute>("scatree:frame");
+    ASSERT_NE(frame, nullptr);
+    EXPECT_EQ(frame->value(), f);
+    const auto* seed = file.header().findTypedAttribute<Imf::IntAttribute>("scatree:seed");
+    ASSERT_NE(seed, nullptr);
+    EXPECT_EQ(seed->value(), 5);
+    ASSERT_NE(file.header().findTypedAttribute<Imf::StringAttribute>("scatree:camera"), nullptr);
+    render::ExrHeader header;
+    frames.push_back(render::read_exr(exr, &header));
+    ASSERT_TRUE(header.has_world_to_camera);
+    EXPECT_EQ(frames.back().width, 64);
+    EXPECT_EQ(frames.back().height, 36);
+    // The alpha shows the tree and the ground under it: some pixels, not all.
+    std::size_t covered = 0, total = 64 * 36;
+    for (std::size_t i = 0; i < total; ++i) covered += frames.back().rgba[4 * i + 3] > 0.5f;
+    EXPECT_GT(covered, total / 50);
+    EXPECT_LT(covered, total * 9 / 10);
+  }
+  double difference = 0;
+  for (std::size_t i = 0; i < frames[0].rgba.size(); ++i) difference += std::fabs(frames[0].rgba[i] - frames[1].rgba[i]);
+  EXPECT_GT(difference, 1.0);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "turn.contact.png"));
+  // One shared include for both frames; no scene files or POV-Ray temporaries left.
+  std::size_t includes = 0;
+  for (const auto& e : fs::directory_iterator(dir_ / "out")) {
+    includes += e.path().extension() == ".inc";
+    EXPECT_NE(e.path().extension(), ".pov") << e.path();
+    EXPECT_EQ(e.path().string().find(".pov-"), std::string::npos) << e.path();
+  }
+  EXPECT_EQ(includes, 1u);
+}
+
+TEST_F(RenderTest, WithoutPovRayTheErrorNamesTheDebianPackage) {
+  test::write_text(dir_ / "g.json", kGraph);
+  const std::string saved = std::getenv("PATH") ? std::getenv("PATH") : "";
+  fs::create_directories(dir_ / "empty");
+  setenv("PATH", (dir_ / "empty").c_str(), 1);
+  unsetenv("SCATREE_POVRAY");
+  const test::Result r = test::run_scatree({"run", (dir_ / "g.json").string(), "--frame", "1"});
+  setenv("PATH", saved.c_str(), 1);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("Debian package povray"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("render"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "turn.0001.exr"));
+}
+
+TEST_F(RenderTest, APovRayFailureCarriesItsLogAndLeavesNoExr) {
+  // A real POV-Ray run on a scene with a syntax error.
+  test::write_text(dir_ / "broken.pov", "#version 3.7;\ncamera { location <0,0,-3> look_at 0 }\nsphere { <0,0,0>, 1 pigment { rgb 1 }\nbogus_keyword\n");
+  render::FrameScene scene;
+  scene.width = 16, scene.height = 16;
+  try {
+    render::run_povray(dir_ / "broken.pov", dir_ / "broken.exr", scene, {});
+    FAIL() << "POV-Ray should have failed";
+  } catch (const RuntimeError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("POV-Ray failed"), std::string::npos) << message;
+    EXPECT_NE(message.find("povray: "), std::string::npos) << message;
+    EXPECT_NE(message.find("broken.pov"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "broken.exr"));
+  for (const auto& e : fs::directory_iterator(dir_)) EXPECT_EQ(e.path().filename().string().find(".broken"), std::string::npos) << e.path();
+}
+
+TEST(Images, ExrRoundTripsHalfPixelsAndAttributes) {
+  const fs::path dir = fs::temp_directory_path() / ("scatree-exr-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  render::Image image(5, 3);
+  for (std::size_t i = 0; i < image.rgba.size(); ++i) image.rgba[i] = static_cast<float>(i) * 0.25f;
+  render::ExrHeader header;
+  header.strings["scatree:graph"] = "abc";
+  header.ints["scatree:frame"] = 7;
+  render::write_exr(dir / "a.exr", image, header);
+  render::ExrHeader back;
+  const render::Image read = render::read_exr(dir / "a.exr", &back);
+  EXPECT_EQ(read.rgba, image.rgba);  // quarters are exact in half floats
+  EXPECT_EQ(back.strings["scatree:graph"], "abc");
+  EXPECT_EQ(back.ints["scatree:frame"], 7);
+  EXPECT_THROW(render::read_exr(dir / "missing.exr"), RuntimeError);
+  fs::remove_all(dir);
+}
