@@ -26,6 +26,7 @@ add_library(scatree_nodes OBJECT
   nodes/pipe_radii.cpp
   nodes/rop_geometry.cpp
   nodes/rop_povray.cpp
+  nodes/rop_preview.cpp
   nodes/rop_skeleton.cpp
   nodes/rop_vdb.cpp
   nodes/sca_grow.cpp
