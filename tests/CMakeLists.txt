@@ -55,3 +55,7 @@ set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BI
 
 scatree_test(test_render render/test_render.cpp)
 target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)
+
+add_executable(bench_render bench/bench_render.cpp)
+target_link_libraries(bench_render PRIVATE scatree_render scatree_sca benchmark::benchmark)
+set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

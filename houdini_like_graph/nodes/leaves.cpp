@@ -51,10 +51,10 @@ NodeSpec declare_leaves() {
       .param(param::integer("per_spot", 1, "leaves at each spot or tip").at_least(1).at_most(1000))
       .param(param::vec2("size", {0.05, 0.08}, "leaf length, drawn uniformly in [min, max], times the spot's scale")
                  .above(0).at_most(1e3).in("world units"))
-      .param(param::vec3("sun", {0, 1, 0}, "direction towards the sun"))
+      .param(param::vec3("sun", {0, 1, 0}, "direction towards the sun").at_least(-1e6).at_most(1e6))
       .param(param::number("sun_bias", 0.5, "0: leaves face anywhere; 1: every leaf faces the sun").at_least(0).at_most(1))
       .param(param::text("palette", "#3b6d1e, #4e7d22, #2f5a17", "leaf colours (sRGB hex, comma separated); each tree draws one"))
-      .param(param::vec3("hsv_jitter", {0.03, 0.1, 0.15}, "per leaf, +/- in hue (turns), saturation and value"))
+      .param(param::vec3("hsv_jitter", {0.03, 0.1, 0.15}, "per leaf, +/- in hue (turns), saturation and value").at_least(0).at_most(1))
       .param(param::integer("seed", 1, "random seed").at_least(0).at_most(2147483647));
   spec.check_params = [](const nlohmann::json& p) {
     const auto shapes = split_list(p["shapes"].get<std::string>());

@@ -43,7 +43,7 @@ NodeSpec declare_rop_povray() {
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node), coloured per vertex")
       .outputs(DataKind::kNone)
       .param(param::output_file("path", "$OUT/$OS.$F4.exr", "the frame's EXR; relative to $HIP").with_extensions({".exr"}))
-      .param(param::int2("resolution", {640, 360}, "image width and height").in("pixels"))
+      .param(param::int2("resolution", {640, 360}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::choice("quality", "preview", {"preview", "final"}, "radiosity, light samples and antialiasing preset"))
       .param(param::choice("bark", "oak", render::bark_style_names(), "procedural bark look"))
       .param(param::number("uv_tile", 0.05, "world size of one bark pattern tile when the mesh has no UVs").above(0).at_most(1e6)
@@ -77,7 +77,7 @@ NodeSpec declare_rop_povray() {
     const double uv_tile = c.number("uv_tile");
 
     std::ostringstream key;
-    key << bark_style << "/" << uv_tile << "/" << budget;
+    key << "include/2/" << bark_style << "/" << uv_tile << "/" << budget;  // bump when the include changes
     Hash128 hash = mesh_hash(bark, key.str());
     if (leaves) hash = Hasher().add(hash).add(mesh_hash(*leaves, "leaves")).digest();
     const std::string include = stem + "." + hash.hex().substr(0, 16) + ".inc";

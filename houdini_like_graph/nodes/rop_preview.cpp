@@ -17,7 +17,7 @@ NodeSpec declare_rop_preview() {
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node)")
       .outputs(DataKind::kNone)
       .param(param::output_file("path", "$OUT/$OS.$F4.png", "the image; relative to $HIP").with_extensions({".png", ".exr"}))
-      .param(param::int2("resolution", {512, 512}, "image width and height").in("pixels"))
+      .param(param::int2("resolution", {512, 512}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::number("degrees", 360, "orbit over the graph's frame range").at_least(-36000).at_most(36000))
       .param(param::number("start_angle", 0, "orbit angle at the first frame").at_least(-360).at_most(360).in("degrees"))
       .param(param::number("elevation", 12, "camera height above the horizon").at_least(-89).at_most(89).in("degrees"))

@@ -4,6 +4,9 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_placement.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_cost.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_placement.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 
 #include "core/error.h"
@@ -32,8 +35,11 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
   }
   // A closed triangle mesh has three edges for every two faces.
   SMS::Count_stop_predicate<Surface> stop(max_faces * 3 / 2);
-  // Lindstrom-Turk cost and placement, CGAL's default (Garland-Heckbert would need Eigen).
-  SMS::edge_collapse(surface, stop);
+  // Lindstrom-Turk cost and placement, CGAL's default (Garland-Heckbert would need Eigen), with
+  // collapses refused where a face would flip: on thin twigs the bare placement can throw a
+  // vertex far off the surface.
+  SMS::Bounded_normal_change_placement<SMS::LindstromTurk_placement<Surface>> placement;
+  SMS::edge_collapse(surface, stop, CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Surface>()).get_placement(placement));
   surface.collect_garbage();
 
   io::Mesh out;

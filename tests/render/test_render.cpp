@@ -15,6 +15,7 @@
 #include "render/image.h"
 #include "render/leaves.h"
 #include "render/povray.h"
+#include "render/preview.h"
 #include "support/support.h"
 
 using namespace scatree;
@@ -193,4 +194,33 @@ TEST(Images, ExrRoundTripsHalfPixelsAndAttributes) {
   EXPECT_EQ(back.ints["scatree:frame"], 7);
   EXPECT_THROW(render::read_exr(dir / "missing.exr"), RuntimeError);
   fs::remove_all(dir);
+}
+
+TEST(Preview, ABranchCoversTheWidthItsRadiusProjectsTo) {
+  skeleton::Skeleton tree;
+  tree.add_node(Vec3d(0, 0, 0), -1, true, 0, 0);
+  tree.add_node(Vec3d(0, 1, 0), 0, true, 0, 1);
+  tree.radius = {0.05f, 0.05f};
+  render::PreviewSettings s;
+  s.width = 200, s.height = 200;
+  render::Orbit orbit;
+  orbit.elevation = 0;
+  Vec3d centre;
+  double radius;
+  render::skeleton_bounds(tree, nullptr, centre, radius);
+  s.camera = render::orbit_camera(orbit, centre, radius, 1, 1, 1, s.width, s.height);
+  const render::Image image = render::render_preview(tree, nullptr, s);
+  // The middle row crosses the cylinder at the look-at point's depth.
+  const double distance = (s.camera.position - s.camera.look_at).length();
+  const double half_view = distance * std::tan(s.camera.horizontal_fov * M_PI / 360.0);
+  const double expected = 0.1 / (2 * half_view) * s.width;
+  int covered = 0;
+  for (int x = 0; x < s.width; ++x) covered += image.at(x, s.height / 2)[3] > 0.5f;
+  EXPECT_NEAR(covered, expected, 2.0);
+  EXPECT_EQ(image.at(0, 0)[3], 0.0f);
+  // Lit: the sun side is brighter than nothing at all.
+  EXPECT_GT(image.at(s.width / 2, s.height / 2)[0], 0.0f);
+  skeleton::Skeleton bare = tree;
+  bare.radius.clear();
+  EXPECT_THROW(render::render_preview(bare, nullptr, s), RuntimeError);
 }

@@ -249,6 +249,12 @@ TEST(Decimate, MeetsTheBudgetAndKeepsTheTreeClosedAndItsVolume) {
   EXPECT_EQ(report.components, 1u);
   EXPECT_EQ(report.genus(), 0);
   EXPECT_NEAR(report.volume / test::signed_volume(full), 1.0, 0.02);
+  // No vertex is thrown off the surface: all stay in the full mesh's box, one voxel wider.
+  Vec3f lo(1e30f), hi(-1e30f);
+  for (const Vec3f& p : full.positions) lo = Vec3f(std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)), hi = Vec3f(std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z));
+  for (const Vec3f& p : fewer.positions) {
+    ASSERT_TRUE(p.x > lo.x - 0.004f && p.y > lo.y - 0.004f && p.z > lo.z - 0.004f && p.x < hi.x + 0.004f && p.y < hi.y + 0.004f && p.z < hi.z + 0.004f);
+  }
 }
 
 TEST(BarkUvs, RunAlongTheBranchAndAroundIt) {
