@@ -5,6 +5,7 @@
 #include "core/hash.h"
 #include "core/log.h"
 #include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/nodes/orbit_params.h"
 #include "houdini_like_graph/registry.h"
 #include "meshing/decimate.h"
 #include "render/image.h"
@@ -48,16 +49,13 @@ NodeSpec declare_rop_povray() {
       .param(param::choice("bark", "oak", render::bark_style_names(), "procedural bark look"))
       .param(param::number("uv_tile", 0.05, "world size of one bark pattern tile when the mesh has no UVs").above(0).at_most(1e6)
                  .in("world units"))
-      .param(param::number("degrees", 360, "orbit over the graph's frame range").at_least(-36000).at_most(36000))
-      .param(param::number("start_angle", 0, "orbit angle at the first frame").at_least(-360).at_most(360).in("degrees"))
-      .param(param::number("elevation", 12, "camera height above the horizon").at_least(-89).at_most(89).in("degrees"))
-      .param(param::number("focal_length", 50, "lens, on a 36 mm film back").at_least(5).at_most(2000).in("mm"))
       .param(param::integer("max_faces", 400000, "face budget for the bark: bigger meshes are decimated first (POV-Ray "
                                                  "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
                  .at_least(0).at_most(1000000000))
       .param(param::flag("contact_sheet", true, "with several frames, write <name>.contact.png beside them"))
       .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
                  .at_most(2147483647));
+  orbit_params(spec);
   spec.check_params = [](const nlohmann::json& p) {
     const auto r = p["resolution"];
     if (r[0].get<long long>() < 1 || r[1].get<long long>() < 1 || r[0].get<long long>() > 16384 || r[1].get<long long>() > 16384) {
@@ -95,11 +93,7 @@ NodeSpec declare_rop_povray() {
     render::bounding_sphere({&bark, leaves}, scene.centre, scene.radius);
     scene.ground_y = 1e300;
     for (const Vec3f& p : bark.positions) scene.ground_y = std::min(scene.ground_y, static_cast<double>(p.y));
-    render::Orbit orbit;
-    orbit.degrees = c.number("degrees");
-    orbit.start = c.number("start_angle");
-    orbit.elevation = c.number("elevation");
-    orbit.focal_length = c.number("focal_length");
+    const render::Orbit orbit = read_orbit(c);
     scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(), scene.width,
                                         scene.height);
     const fs::path pov = folder / ("." + exr.stem().string() + ".pov");

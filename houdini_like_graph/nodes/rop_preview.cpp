@@ -1,5 +1,6 @@
 // rop_preview: the skeleton ray-traced with Embree, a quick look without meshing or POV-Ray.
 #include "houdini_like_graph/cook_context.h"
+#include "houdini_like_graph/nodes/orbit_params.h"
 #include "houdini_like_graph/registry.h"
 #include "render/image.h"
 #include "render/preview.h"
@@ -18,11 +19,8 @@ NodeSpec declare_rop_preview() {
       .outputs(DataKind::kNone)
       .param(param::output_file("path", "$OUT/$OS.$F4.png", "the image; relative to $HIP").with_extensions({".png", ".exr"}))
       .param(param::int2("resolution", {512, 512}, "image width and height").at_least(1).at_most(16384).in("pixels"))
-      .param(param::number("degrees", 360, "orbit over the graph's frame range").at_least(-36000).at_most(36000))
-      .param(param::number("start_angle", 0, "orbit angle at the first frame").at_least(-360).at_most(360).in("degrees"))
-      .param(param::number("elevation", 12, "camera height above the horizon").at_least(-89).at_most(89).in("degrees"))
-      .param(param::number("focal_length", 50, "lens, on a 36 mm film back").at_least(5).at_most(2000).in("mm"))
       .param(param::integer("ao_samples", 4, "ambient occlusion rays per pixel").at_least(0).at_most(256));
+  orbit_params(spec);
   spec.check_params = [](const nlohmann::json& p) {
     const auto r = p["resolution"];
     if (r[0].get<long long>() < 1 || r[1].get<long long>() < 1 || r[0].get<long long>() > 16384 || r[1].get<long long>() > 16384) {
@@ -36,11 +34,7 @@ NodeSpec declare_rop_preview() {
     const auto resolution = c.vec2("resolution");
     s.width = static_cast<int>(resolution[0]), s.height = static_cast<int>(resolution[1]);
     s.ao_samples = static_cast<int>(c.integer("ao_samples"));
-    render::Orbit orbit;
-    orbit.degrees = c.number("degrees");
-    orbit.start = c.number("start_angle");
-    orbit.elevation = c.number("elevation");
-    orbit.focal_length = c.number("focal_length");
+    const render::Orbit orbit = read_orbit(c);
     Vec3d centre;
     double radius;
     render::skeleton_bounds(tree, leaves, centre, radius);

@@ -72,20 +72,16 @@ Image read_exr(const fs::path& path, ExrHeader* header) {
   }
 }
 
-void add_exr_attributes(const fs::path& path, const ExrHeader& extra) {
-  ExrHeader header;
-  const Image image = read_exr(path, &header);
-  for (const auto& [k, v] : extra.strings) header.strings[k] = v;
-  for (const auto& [k, v] : extra.ints) header.ints[k] = v;
-  if (extra.has_world_to_camera) header.has_world_to_camera = true, header.world_to_camera = extra.world_to_camera;
-  // Attributes the RGBA writer sets itself, or that describe the old file, are not copied.
-  // POV-Ray stamps the wall-clock time in "creation"; dropped, so the same frame gives the same bytes.
-  header.strings.erase("creation");
-  for (const char* own : {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+void merge_exr_header(ExrHeader& into, const ExrHeader& extra) {
+  // POV-Ray stamps the wall-clock time in "creation"; dropped, so the same frame gives the same
+  // bytes. Attributes the RGBA writer sets itself are not copied either.
+  for (const char* own : {"creation", "channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
                           "screenWindowCenter", "screenWindowWidth"}) {
-    header.strings.erase(own);
+    into.strings.erase(own);
   }
-  write_exr(path, image, header);
+  for (const auto& [k, v] : extra.strings) into.strings[k] = v;
+  for (const auto& [k, v] : extra.ints) into.ints[k] = v;
+  if (extra.has_world_to_camera) into.has_world_to_camera = true, into.world_to_camera = extra.world_to_camera;
 }
 
 namespace {

@@ -31,8 +31,9 @@ struct ExrHeader {
 void write_exr(const std::filesystem::path& path, const Image& image, const ExrHeader& header);
 // Throws RuntimeError naming the file when it is not a readable EXR.
 Image read_exr(const std::filesystem::path& path, ExrHeader* header = nullptr);
-// Reads an EXR and writes it again, in place and atomically, with these attributes added.
-void add_exr_attributes(const std::filesystem::path& path, const ExrHeader& header);
+// Adds `extra` to a header read from another writer's EXR, dropping what describes that file
+// (its channels, windows, compression) and POV-Ray's creation time stamp.
+void merge_exr_header(ExrHeader& into, const ExrHeader& extra);
 
 // sRGB 8-bit RGBA (alpha kept), after a filmic-ish tone map x / (1 + x) scaled by `exposure`.
 void write_png(const std::filesystem::path& path, const Image& image, double exposure = 1.0);

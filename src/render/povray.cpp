@@ -327,15 +327,7 @@ void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, c
   try {
     ExrHeader own;
     const Image image = read_exr(rendered, &own);
-    own.strings.erase("creation");
-    for (const char* drop : {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
-                             "screenWindowCenter", "screenWindowWidth"}) {
-      own.strings.erase(drop);
-    }
-    for (const auto& [k, v] : header.strings) own.strings[k] = v;
-    for (const auto& [k, v] : header.ints) own.ints[k] = v;
-    own.has_world_to_camera = header.has_world_to_camera;
-    own.world_to_camera = header.world_to_camera;
+    merge_exr_header(own, header);
     write_exr(exr, image, own);
   } catch (...) {
     fs::remove(rendered, ec);
