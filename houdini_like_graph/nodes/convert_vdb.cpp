@@ -14,6 +14,7 @@ NodeSpec declare_convert_vdb() {
                   "Meshes a level set's surface with OpenVDB's volumeToMesh: triangles wound counter-clockwise seen from "
                   "outside, quads split along their shorter diagonal, normals from the distance field's gradient; with the "
                   "skeleton connected, bark UVs (u around, v along the nearest branch, in uv_tile units).")
+      .revision(2)  // 2: relaxation steps back onto the surface by at most a voxel, never along a weak gradient
       .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
       .optional_input("skeleton", {DataKind::kSkeleton}, "the skeleton the level set came from: bark UVs around and along its branches")
       .outputs(DataKind::kMesh)

@@ -52,6 +52,8 @@ NodeSpec declare_rop_povray() {
       .param(param::integer("max_faces", 400000, "face budget for the bark: bigger meshes are decimated first (POV-Ray "
                                                  "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
                  .at_least(0).at_most(1000000000))
+      .param(param::flag("keep_scene", false, "keep each frame's POV-Ray scene (.<name>.<frame>.pov) beside the EXR, to "
+                                               "inspect or re-render it by hand"))
       .param(param::flag("contact_sheet", true, "with several frames, write <name>.contact.png beside them"))
       .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
                  .at_most(2147483647));
@@ -75,12 +77,13 @@ NodeSpec declare_rop_povray() {
     const double uv_tile = c.number("uv_tile");
 
     std::ostringstream key;
-    key << "include/2/" << bark_style << "/" << uv_tile << "/" << budget;  // bump when the include changes
+    key << "include/3/" << bark_style << "/" << uv_tile << "/" << budget;  // bump when the include changes
     Hash128 hash = mesh_hash(bark, key.str());
     if (leaves) hash = Hasher().add(hash).add(mesh_hash(*leaves, "leaves")).digest();
     const std::string include = stem + "." + hash.hex().substr(0, 16) + ".inc";
     if (!fs::exists(folder / include)) {
       if (budget > 0 && bark.triangles.size() > budget) bark = meshing::decimate(bark, budget);
+      if (bark.normals.empty()) io::compute_vertex_normals(bark);  // smooth shading, not facets
       render::write_geometry_include(folder / include, bark, leaves, bark_style, uv_tile);
     }
 
@@ -112,7 +115,8 @@ NodeSpec declare_rop_povray() {
     header.world_to_camera = scene.camera.world_to_camera;
 
     const Where where = c.where();
-    c.defer("rendered " + exr.string(), [pov, exr, scene, header, where] {
+    const bool keep = c.flag("keep_scene");
+    c.defer("rendered " + exr.string(), [pov, exr, scene, header, where, keep] {
       try {
         render::run_povray(pov, exr, scene, header);
       } catch (const Interrupted&) {
@@ -123,7 +127,7 @@ NodeSpec declare_rop_povray() {
         throw RuntimeError(where.prefix() + e.what());
       }
       std::error_code ec;
-      fs::remove(pov, ec);
+      if (!keep) fs::remove(pov, ec);
     });
     if (c.flag("contact_sheet")) {
       const fs::path sheet = folder / (stem + ".contact.png");

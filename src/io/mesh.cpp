@@ -77,6 +77,29 @@ void transform_mesh(Mesh& mesh, const Mat44d& matrix) {
   }
 }
 
+void compute_vertex_normals(Mesh& mesh) {
+  std::vector<Vec3d> sum(mesh.positions.size(), Vec3d(0.0));
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3d p[3] = {Vec3d(mesh.positions[t[0]]), Vec3d(mesh.positions[t[1]]), Vec3d(mesh.positions[t[2]])};
+    Vec3d n = (p[1] - p[0]) % (p[2] - p[0]);
+    const double length = n.length();
+    if (!(length > 0.0)) continue;
+    n /= length;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d a = p[(k + 1) % 3] - p[k], b = p[(k + 2) % 3] - p[k];
+      const double la = a.length(), lb = b.length();
+      if (!(la > 0.0 && lb > 0.0)) continue;
+      const double angle = std::acos(std::clamp((a ^ b) / (la * lb), -1.0, 1.0));
+      sum[t[k]] += n * angle;
+    }
+  }
+  mesh.normals.resize(mesh.positions.size());
+  for (std::size_t i = 0; i < sum.size(); ++i) {
+    const double length = sum[i].length();
+    mesh.normals[i] = length > 0.0 ? Vec3f(sum[i] / length) : Vec3f(0.0f, 1.0f, 0.0f);
+  }
+}
+
 Mesh merge_meshes(const std::vector<const Mesh*>& meshes) {
   Mesh out;
   // Normals survive a merge only if every part has them.

@@ -35,6 +35,11 @@ void validate_mesh(const Mesh& mesh);
 // (negative determinant) also reverses the winding, so outside stays outside.
 void transform_mesh(Mesh& mesh, const Mat44d& matrix);
 
+// Sets smooth per-vertex normals: the sum of the incident faces' normals weighted by the angle
+// at the vertex (Thürmer and Wüthrich), so the result does not depend on how a flat region is
+// split into triangles. A vertex on nothing but degenerate faces gets +y.
+void compute_vertex_normals(Mesh& mesh);
+
 // The meshes one after another, indices offset.
 Mesh merge_meshes(const std::vector<const Mesh*>& meshes);
 

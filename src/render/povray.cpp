@@ -229,7 +229,7 @@ void write_frame_scene(const fs::path& path, const FrameScene& s) {
     std::snprintf(buffer, sizeof(buffer),
                   "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
                   " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
-                  s.radius * 1.6, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
+                  s.radius * 1.15, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
     out << buffer;
     if (!out.flush()) throw RuntimeError("cannot write " + path.string());
   }

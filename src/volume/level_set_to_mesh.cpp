@@ -1,5 +1,6 @@
 #include "volume/level_set_to_mesh.h"
 
+#include <algorithm>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/parallel_for.h>
 
@@ -59,6 +60,7 @@ void relax_on_surface(const LevelSet& level_set, io::Mesh& mesh, int iterations,
     }
   }
   const DistanceSampler sampler(level_set);
+  const double voxel = sampler.voxel_size();
   std::vector<Vec3f> next(n);
   for (int it = 0; it < iterations; ++it) {
     throw_if_interrupted();
@@ -72,12 +74,16 @@ void relax_on_surface(const LevelSet& level_set, io::Mesh& mesh, int iterations,
           centroid /= static_cast<double>(start[v + 1] - start[v]);
           p += (centroid - p) * 0.5;
         }
-        // Back onto the surface: two Newton steps along the gradient.
+        // Back onto the surface: two steps along the unit gradient by the distance (a signed
+        // distance field has |gradient| 1). Where the gradient is weak (near a medial axis or in a
+        // twig one or two voxels thick) the direction means nothing: stay at the smoothed point.
+        // No step goes beyond a voxel, so no vertex can leave its neighbourhood.
         for (int step = 0; step < 2; ++step) {
           const Vec3d g = sampler.gradient(p);
           const double length = g.length();
-          if (!(length > 0)) break;
-          p -= g * ((sampler.distance(p) - isovalue) / (length * length));
+          if (!(length > 0.5)) break;
+          const double move = std::clamp(sampler.distance(p) - isovalue, -voxel, voxel);
+          p -= g * (move / length);
         }
         next[v] = Vec3f(p);
       }

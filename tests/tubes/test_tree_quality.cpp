@@ -97,6 +97,15 @@ TEST(TreeQuality, TheMeshIsOneClosedOutwardGenusZeroPieceWithoutSelfIntersection
     EXPECT_EQ(report.genus(), 0);
     EXPECT_GT(report.volume, 0.0);
     EXPECT_FALSE(report.self_intersects);
+    // Every vertex stays within the tree's box, widened by the thickest radius and two voxels.
+    Vec3d lo(1e30), hi(-1e30);
+    for (const Vec3d& p : tree.positions) lo = Vec3d(std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)), hi = Vec3d(std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z));
+    const double margin = *std::max_element(tree.radius.begin(), tree.radius.end()) + fillet + 2 * kVoxel;
+    std::size_t outside = 0;
+    for (const Vec3f& p : mesh.positions) {
+      outside += !(p.x > lo.x - margin && p.y > lo.y - margin && p.z > lo.z - margin && p.x < hi.x + margin && p.y < hi.y + margin && p.z < hi.z + margin);
+    }
+    EXPECT_EQ(outside, 0u);
     for (std::size_t i = 0; i < tree.size(); i += 7) {
       ASSERT_GT(test::winding_number(mesh, tree.positions[i]), 0.5) << "node " << i;
     }

@@ -284,3 +284,36 @@ TEST(BarkUvs, RunAlongTheBranchAndAroundIt) {
   // Every vertex has the same offset, up to whole turns: u follows the azimuth exactly.
   EXPECT_GT(std::hypot(sum_cos, sum_sin) / static_cast<double>(count), 0.999);
 }
+
+TEST(Tubes, RelaxingThinTwigsKeepsEveryVertexBesideThem) {
+  // Twigs at the min_twig_voxels floor, at many angles: across them the one-voxel central
+  // differences nearly cancel, so the gradient is weak and a Newton step by distance / |g|^2
+  // once threw vertices metres away.
+  skeleton::Skeleton s;
+  s.add_node(Vec3d(0, 0, 0), -1, false, 0, 0);
+  RandomStream random(5, "twigs");
+  for (int i = 0; i < 40; ++i) {
+    const Vec3d d = Vec3d(random.uniform(-1, 1), random.uniform(-0.2, 1), random.uniform(-1, 1)).normalized();
+    const std::int32_t a = s.add_node(d * 0.02, 0, false, 0, 1);
+    s.add_node(d * 0.3 + Vec3d(random.uniform(-0.05, 0.05), random.uniform(-0.05, 0.05), random.uniform(-0.05, 0.05)), a, false, 0, 2);
+  }
+  s.radius.assign(s.size(), 0.001f);
+  s.radius[0] = 0.01f;
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.004;
+  volume::MeshingSettings meshing;
+  meshing.relax = 4;
+  const io::Mesh mesh = volume::level_set_to_mesh(tubes::skeleton_to_level_set(s, settings), meshing);
+  ASSERT_GT(mesh.positions.size(), 1000u);
+  double worst = 0.0;
+  for (const Vec3f& p : mesh.positions) {
+    double d = 1e30;
+    for (std::size_t i = 1; i < s.size(); ++i) {
+      const auto q = static_cast<std::size_t>(s.parent[i]);
+      d = std::min(d, tubes::round_cone_distance(Vec3d(p), s.positions[q], s.positions[i], std::max(s.radius[q], 0.003f),
+                                                  std::max(s.radius[i], 0.003f)));
+    }
+    worst = std::max(worst, d);
+  }
+  EXPECT_LT(worst, 2 * 0.004) << "a vertex " << worst / 0.004 << " voxels off the twigs";
+}
