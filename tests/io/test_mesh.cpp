@@ -114,3 +114,29 @@ TEST(Mesh, MergeOffsetsIndicesAndBinaryFormRoundTrips) {
   std::stringstream truncated(bytes.str().substr(0, 20));
   EXPECT_THROW(io::read_mesh_binary(truncated), RuntimeError);
 }
+
+TEST(Mesh, VertexNormalsOfACubeCornerPointAlongItsDiagonal) {
+  // Each corner of a triangulated cube meets three faces; angle weighting makes the normal the
+  // normalised diagonal however the faces are split, which plain face averaging does not.
+  io::Mesh cube;
+  for (int i = 0; i < 8; ++i) cube.positions.emplace_back(float(i & 1), float((i >> 1) & 1), float((i >> 2) & 1));
+  // Quads (counter-clockwise from outside) split along alternating diagonals.
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (int q = 0; q < 6; ++q) {
+    const auto* v = quads[q];
+    if (q % 2 == 0) {
+      cube.triangles.push_back({std::uint32_t(v[0]), std::uint32_t(v[1]), std::uint32_t(v[2])});
+      cube.triangles.push_back({std::uint32_t(v[0]), std::uint32_t(v[2]), std::uint32_t(v[3])});
+    } else {
+      cube.triangles.push_back({std::uint32_t(v[0]), std::uint32_t(v[1]), std::uint32_t(v[3])});
+      cube.triangles.push_back({std::uint32_t(v[1]), std::uint32_t(v[2]), std::uint32_t(v[3])});
+    }
+  }
+  ASSERT_NEAR(signed_volume(cube), 1.0, 1e-9);
+  io::compute_vertex_normals(cube);
+  ASSERT_EQ(cube.normals.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) {
+    const Vec3d diagonal = (Vec3d(cube.positions[i]) - Vec3d(0.5)).normalized();
+    EXPECT_NEAR(Vec3d(cube.normals[i]) ^ diagonal, 1.0, 1e-6) << "corner " << i;
+  }
+}
