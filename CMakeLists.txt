@@ -37,6 +37,7 @@ find_package(OpenVDB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(PNG REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)

@@ -237,6 +237,13 @@ DataPtr Evaluator::cook(Instance& instance) {
 void Evaluator::run_deferred() {
   // Renders and other deferred work, --jobs at a time; the first failure stops the rest.
   auto& jobs = shared_.jobs;
+  const bool render = options_.stage == Stage::kAll || options_.stage == Stage::kRender;
+  const bool sheets = options_.stage == Stage::kAll || options_.stage == Stage::kSheets;
+  if (!render) {
+    if (!jobs.empty()) log_info("stage " + std::string(sheets ? "sheets" : "cook") + ": " + std::to_string(jobs.size()) + " render(s) left for the render stage");
+    jobs.clear();
+  }
+  if (!sheets) shared_.groups.clear();
   if (!jobs.empty()) {
     const int workers = std::max(1, std::min<int>(options_.jobs > 0 ? options_.jobs : 1, static_cast<int>(jobs.size())));
     std::atomic<std::size_t> next{0}, done{0};

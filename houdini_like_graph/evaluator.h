@@ -22,12 +22,21 @@ namespace scatree::graph {
 
 class DiskCache;
 
+// What a run does after cooking, so a farm can split one graph into steps (`scatree farm`).
+enum class Stage {
+  kAll,     // cook, render, then assemble contact sheets
+  kCook,    // cook only: geometry into the cache, no renders, no sheets
+  kRender,  // cook (cache hits after a kCook run) and render these frames; no sheets
+  kSheets,  // cook and assemble sheets from frames already rendered; no renders
+};
+
 struct RunOptions {
   std::vector<int> frames;            // empty: the graph's frame range
   std::vector<std::string> outputs;   // --node; empty: every rop_* node
   std::optional<std::filesystem::path> cache_folder;
   bool every_node = false;            // plan every node, needed or not (`scatree check`)
   int jobs = 1;                       // deferred work (renders) run at once (--jobs)
+  Stage stage = Stage::kAll;
   Limits limits;
 };
 

@@ -59,3 +59,8 @@ target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)
 add_executable(bench_render bench/bench_render.cpp)
 target_link_libraries(bench_render PRIVATE scatree_render scatree_sca benchmark::benchmark)
 set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# The farm template, checked and run with Open Job Description's tools (openjd-cli, in build/venv).
+add_test(NAME Farm.TemplateChecksAndRunsThreeFramesFromTheCache
+         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_farm.py
+                 $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/farm_check)

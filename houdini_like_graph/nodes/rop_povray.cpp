@@ -99,8 +99,8 @@ NodeSpec declare_rop_povray() {
     const render::Orbit orbit = read_orbit(c);
     scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(), scene.width,
                                         scene.height);
+    // The scene file is written by the render job itself, so a cook-only run (--stage cook) leaves none.
     const fs::path pov = folder / ("." + exr.stem().string() + ".pov");
-    render::write_frame_scene(pov, scene);
 
     render::ExrHeader header;
     header.strings["scatree:graph"] = c.graph_hash();
@@ -118,6 +118,7 @@ NodeSpec declare_rop_povray() {
     const bool keep = c.flag("keep_scene");
     c.defer("rendered " + exr.string(), [pov, exr, scene, header, where, keep] {
       try {
+        render::write_frame_scene(pov, scene);
         render::run_povray(pov, exr, scene, header);
       } catch (const Interrupted&) {
         throw;

@@ -9,6 +9,7 @@
 #include <optional>
 #include <regex>
 
+#include "cli/farm.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -47,8 +48,9 @@ std::vector<int> parse_frames(const std::optional<int>& frame, const std::string
   if (frame) return {*frame};
   if (range.empty()) return {};
   std::smatch match;
+  if (std::regex_match(range, match, std::regex("-?[0-9]+"))) return {std::stoi(range)};
   if (!std::regex_match(range, match, std::regex("(-?[0-9]+)-(-?[0-9]+)"))) {
-    throw GraphError("command line (--frames " + range + "): expected A-B, such as 1-24");
+    throw GraphError("command line (--frames " + range + "): expected A-B, such as 1-24, or one frame");
   }
   const int start = std::stoi(match[1].str());
   const int end = std::stoi(match[2].str());
@@ -85,6 +87,11 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
   int jobs = 0;
   run->add_option("--jobs", jobs, "renders run at once, one POV-Ray process each (default: all cores)")->check(CLI::Range(1, 1024));
+  std::string stage = "all";
+  run->add_option("--stage", stage,
+                  "all: cook, render and assemble sheets; cook: cook only (fill the cache); render: cook and render, no "
+                  "sheets; sheets: assemble contact sheets from frames already rendered")
+      ->check(CLI::IsMember({"all", "cook", "render", "sheets"}));
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
   graph::Limits limits;
@@ -108,6 +115,16 @@ int main(int argc, char** argv) {
   GraphOptions dot_options;
   CLI::App* dot = app.add_subcommand("dot", "print a graph's network as Graphviz DOT");
   add_graph_options(*dot, dot_options);
+
+  GraphOptions farm_options;
+  std::string farm_out, farm_frames, farm_cache;
+  int farm_chunk = 4;
+  CLI::App* farm = app.add_subcommand("farm", "write an Open Job Description job template: Cook, Render in chunks, Contact");
+  add_graph_options(*farm, farm_options);
+  farm->add_option("--out", farm_out, "the template to write (job.yaml)")->required();
+  farm->add_option("--frames", farm_frames, "default frames A-B (default: the graph's \"frames\")");
+  farm->add_option("--chunk", farm_chunk, "default frames per Render task")->check(CLI::Range(1, 100000));
+  farm->add_option("--cache", farm_cache, "default shared cache folder (default: $OUT/cache)");
 
   try {
     app.parse(argc, argv);
@@ -155,11 +172,47 @@ int main(int argc, char** argv) {
       return 0;
     }
 
+    if (*farm) {
+      const graph::Graph g = load(farm_options);  // checked now, so a broken graph never reaches a farm
+      cli::FarmSettings settings;
+      std::error_code ec;
+      settings.scatree = fs::read_symlink("/proc/self/exe", ec);
+      if (ec) settings.scatree = fs::absolute(argv[0]);
+      settings.graph = fs::absolute(farm_options.path).lexically_normal();
+      settings.output = g.folder / "out";
+      for (const std::string& v : farm_options.vars) {
+        if (v.rfind("OUT=", 0) == 0) {
+          settings.output = fs::absolute(g.folder / v.substr(4)).lexically_normal();
+        } else {
+          settings.vars.push_back(v);
+        }
+      }
+      settings.sets = farm_options.sets;
+      settings.cache = farm_cache.empty() ? settings.output / "cache" : fs::absolute(farm_cache).lexically_normal();
+      settings.name = "scatree " + settings.graph.stem().string();
+      const std::vector<int> frames = parse_frames(std::nullopt, farm_frames);
+      settings.frame_start = frames.empty() ? g.frame_start : frames.front();
+      settings.frame_end = frames.empty() ? g.frame_end : frames.back();
+      settings.chunk = farm_chunk;
+      settings.folder = fs::absolute(farm_out).parent_path().lexically_normal();
+      settings.scatree = fs::absolute(settings.scatree).lexically_normal();
+      const cli::FarmTemplate job = cli::job_template(settings);
+      write_file_atomically(farm_out, job.yaml);
+      for (const std::string& missing : job.without_default) {
+        log_warning(farm_out + ": " + missing.substr(0, missing.find('=')) + " lies outside the template's folder, where Open "
+                    "Job Description allows no default; submit with -p " + missing);
+      }
+      log_info("wrote " + farm_out + " (frames " + std::to_string(settings.frame_start) + "-" + std::to_string(settings.frame_end) +
+               ", " + std::to_string(settings.chunk) + " per Render task)");
+      return 0;
+    }
     graph_for_run = load(run_options);
     graph::RunOptions options;
     options.frames = parse_frames(frame, frame_range);
     options.outputs = node_names;
     options.limits = limits;
+    options.stage = stage == "cook" ? graph::Stage::kCook : stage == "render" ? graph::Stage::kRender
+                  : stage == "sheets" ? graph::Stage::kSheets : graph::Stage::kAll;
     options.jobs = jobs > 0 ? jobs : (threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()));
     if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
     evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
@@ -174,7 +227,10 @@ int main(int argc, char** argv) {
         for (const auto& file : entry["output"]["files"]) log_info("wrote " + file.get<std::string>());
       }
     }
-    if (!report_path.empty()) write_file_atomically(report_path, report.dump(2) + "\n");
+    if (!report_path.empty()) {
+      if (const fs::path folder = fs::path(report_path).parent_path(); !folder.empty()) fs::create_directories(folder);
+      write_file_atomically(report_path, report.dump(2) + "\n");
+    }
     return 0;
   } catch (const Error& e) {
     log_error(e.what());
