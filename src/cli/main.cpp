@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -18,6 +19,7 @@
 #include "houdini_like_graph/evaluator.h"
 #include "houdini_like_graph/graph.h"
 #include "houdini_like_graph/suggest.h"
+#include "render/image.h"
 
 namespace fs = std::filesystem;
 using namespace scatree;
@@ -116,6 +118,15 @@ int main(int argc, char** argv) {
   CLI::App* dot = app.add_subcommand("dot", "print a graph's network as Graphviz DOT");
   add_graph_options(*dot, dot_options);
 
+  std::string contact_out;
+  std::vector<std::string> contact_inputs;
+  int contact_columns = 0, contact_width = 320;
+  CLI::App* contact = app.add_subcommand("contact", "a PNG contact sheet of frames (.exr or .png), in the order given");
+  contact->add_option("--out", contact_out, "the sheet to write (.png)")->required();
+  contact->add_option("IMAGES", contact_inputs, "frames: .exr (half RGBA) or .png")->required();
+  contact->add_option("--columns", contact_columns, "frames per row (default: about 1.5 times as many as rows)")->check(CLI::Range(1, 1000));
+  contact->add_option("--width", contact_width, "width of each frame on the sheet, in pixels")->check(CLI::Range(8, 8192));
+
   GraphOptions farm_options;
   std::string farm_out, farm_frames, farm_cache;
   int farm_chunk = 4;
@@ -172,6 +183,18 @@ int main(int argc, char** argv) {
       return 0;
     }
 
+    if (*contact) {
+      std::vector<render::Image> images;
+      for (const std::string& input : contact_inputs) {
+        const fs::path path(input);
+        images.push_back(path.extension() == ".png" ? render::read_png(path) : render::read_exr(path));
+      }
+      const int columns = contact_columns > 0 ? contact_columns
+                                              : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(images.size()) * 1.5)));
+      render::write_png(contact_out, render::contact_sheet(images, columns, contact_width));
+      log_info("wrote " + contact_out + " (" + std::to_string(images.size()) + " frames)");
+      return 0;
+    }
     if (*farm) {
       const graph::Graph g = load(farm_options);  // checked now, so a broken graph never reaches a farm
       cli::FarmSettings settings;

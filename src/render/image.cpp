@@ -92,7 +92,37 @@ std::uint8_t to_srgb8(double linear) {
   return static_cast<std::uint8_t>(std::lround(s * 255.0));
 }
 
+double from_srgb8(std::uint8_t byte) {
+  const double s = byte / 255.0;
+  return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+}
+
 }  // namespace
+
+Image read_png(const fs::path& path) {
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&png, path.c_str())) {
+    throw RuntimeError("cannot read " + path.string() + " as PNG: " + png.message);
+  }
+  png.format = PNG_FORMAT_RGBA;
+  std::vector<std::uint8_t> bytes(PNG_IMAGE_SIZE(png));
+  if (!png_image_finish_read(&png, nullptr, bytes.data(), 0, nullptr)) {
+    png_image_free(&png);
+    throw RuntimeError("cannot read " + path.string() + " as PNG: " + png.message);
+  }
+  Image image(static_cast<int>(png.width), static_cast<int>(png.height));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(image.width) * image.height; ++i) {
+    const double a = bytes[4 * i + 3] / 255.0;
+    for (int c = 0; c < 3; ++c) {
+      // The inverse of write_png's tone map, so a PNG written again comes back the same.
+      const double t = std::min(from_srgb8(bytes[4 * i + c]) / 1.6, 0.999);
+      image.rgba[4 * i + c] = static_cast<float>(t / (1.0 - t) * a);
+    }
+    image.rgba[4 * i + 3] = static_cast<float>(a);
+  }
+  return image;
+}
 
 void write_png(const fs::path& path, const Image& image, double exposure) {
   AtomicFile file(path);

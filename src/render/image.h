@@ -38,6 +38,10 @@ void merge_exr_header(ExrHeader& into, const ExrHeader& extra);
 // sRGB 8-bit RGBA (alpha kept), after a filmic-ish tone map x / (1 + x) scaled by `exposure`.
 void write_png(const std::filesystem::path& path, const Image& image, double exposure = 1.0);
 
+// Reads a PNG as write_png wrote it: the tone map undone, alpha premultiplied. Throws
+// RuntimeError naming the file.
+Image read_png(const std::filesystem::path& path);
+
 // Frames side by side in a grid `columns` wide, each scaled to `tile_width`, over a grey
 // checkerboard where they are transparent. Frames of different sizes are scaled alike.
 Image contact_sheet(const std::vector<Image>& frames, int columns, int tile_width);

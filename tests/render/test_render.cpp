@@ -196,6 +196,31 @@ TEST(Images, ExrRoundTripsHalfPixelsAndAttributes) {
   fs::remove_all(dir);
 }
 
+TEST(Images, APngReadBackWritesTheSameBytes) {
+  const fs::path dir = fs::temp_directory_path() / ("scatree-png-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  render::Image image(16, 8);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 16; ++x) {
+      float* p = image.at(x, y);
+      const float a = x < 4 ? 0.0f : 1.0f;
+      p[0] = 0.1f * x * a, p[1] = 0.05f * y * a, p[2] = 0.3f * a, p[3] = a;
+    }
+  render::write_png(dir / "a.png", image);
+  const render::Image back = render::read_png(dir / "a.png");
+  ASSERT_EQ(back.width, 16);
+  ASSERT_EQ(back.height, 8);
+  EXPECT_EQ(back.at(0, 0)[3], 0.0f);
+  EXPECT_EQ(back.at(9, 3)[3], 1.0f);
+  EXPECT_NEAR(back.at(9, 3)[0], 0.9f, 0.05f);  // within an 8-bit step of the tone curve
+  render::write_png(dir / "b.png", back);
+  std::ifstream a(dir / "a.png", std::ios::binary), b(dir / "b.png", std::ios::binary);
+  const std::string bytes_a((std::istreambuf_iterator<char>(a)), {}), bytes_b((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(bytes_a, bytes_b);
+  EXPECT_THROW(render::read_png(dir / "missing.png"), RuntimeError);
+  fs::remove_all(dir);
+}
+
 TEST(Preview, ABranchCoversTheWidthItsRadiusProjectsTo) {
   skeleton::Skeleton tree;
   tree.add_node(Vec3d(0, 0, 0), -1, true, 0, 0);
