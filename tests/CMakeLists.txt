@@ -64,3 +64,10 @@ set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 add_test(NAME Farm.TemplateChecksAndRunsThreeFramesFromTheCache
          COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_farm.py
                  $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/farm_check)
+
+# Every scene in scenes/ is a smoke test, run small (DETAIL 0.25, one frame) and checked for what it shows.
+foreach(scene spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral)
+  add_test(NAME Scene.${scene}
+           COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
+                   $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scene_check ${scene})
+endforeach()

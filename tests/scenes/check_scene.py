@@ -1,0 +1,178 @@
+"""Smoke test of one scene in scenes/: run it small (--var DETAIL=0.25, one frame, small images)
+and check what the scene is for, on the skeleton it wrote (read with plyfile) and the run report.
+
+usage: check_scene.py SCATREE SOURCE_DIR SCRATCH SCENE
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+from plyfile import PlyData
+
+scatree, source, scratch, scene = sys.argv[1:5]
+out = os.path.join(scratch, scene)
+shutil.rmtree(out, ignore_errors=True)
+os.makedirs(out)
+report_path = os.path.join(out, "report.json")
+args = [scatree, "run", os.path.join(source, "scenes", scene + ".json"), "--frame", "1", "--var", "DETAIL=0.25",
+        "--var", "OUT=" + out, "--set", "preview.resolution=[96,54]", "--set", "turntable.resolution=[64,36]",
+        "--report", report_path, "--quiet"]
+result = subprocess.run(args, capture_output=True, text=True)
+if result.returncode != 0:
+    sys.exit(f"{scene}: scatree exited with {result.returncode}:\n{result.stderr[-3000:]}")
+
+report = json.load(open(report_path))
+entries = {e["name"]: e for e in report["nodes"]}
+failures = []
+
+
+def check(condition, message):
+    if not condition:
+        failures.append(message)
+        print(f"FAIL {scene}: {message}")
+
+
+for name in ("preview", "turntable", "skeleton", "tree_obj"):
+    files = entries.get(name, {}).get("output", {}).get("files", [])
+    check(files and all(os.path.getsize(f) > 0 for f in files), f"{name} wrote its files: {files}")
+mesh = entries["mesh"]["output"]
+check(mesh["faces"] > 1000, f"the bark mesh has {mesh['faces']} faces")
+
+ply = PlyData.read(os.path.join(out, "skeleton.ply"))
+v = ply["vertex"]
+p = np.stack([v["x"], v["y"], v["z"]], axis=1).astype(float)
+parent = np.asarray(v["parent"]).astype(int)
+tree_id = np.asarray(v["tree"]).astype(int)
+n = len(p)
+check(n > 200, f"the skeleton has {n} nodes")
+child = parent >= 0
+seg = p[child] - p[parent[child]]
+seg_len = np.linalg.norm(seg, axis=1)
+seg_dir = seg / np.maximum(seg_len[:, None], 1e-12)
+grown = entries["tree"]["output"]
+reached = grown["killed"] / max(grown["points"], 1)
+lo, hi = p.min(axis=0), p.max(axis=0)
+size = hi - lo
+children = np.bincount(parent[child], minlength=n)
+tips = np.where(children == 0)[0]
+
+
+def variant(name, *sets):
+    """The skeleton of the same scene grown with other parameters: positions, parents."""
+    variant_out = out + "-" + name
+    shutil.rmtree(variant_out, ignore_errors=True)
+    command = [a if not a.startswith("OUT=") else "OUT=" + variant_out for a in args[:-3]]  # without --report and --quiet
+    for s in sets:
+        command += ["--set", s]
+    done = subprocess.run(command + ["--node", "skeleton", "--quiet"], capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"{scene} ({name}): scatree exited with {done.returncode}:\n{done.stderr[-2000:]}")
+    q = PlyData.read(os.path.join(variant_out, "skeleton.ply"))["vertex"]
+    return np.stack([q["x"], q["y"], q["z"]], axis=1).astype(float), np.asarray(q["parent"]).astype(int)
+
+
+def directions(points, parents):
+    has = parents >= 0
+    d = points[has] - points[parents[has]]
+    return d / np.maximum(np.linalg.norm(d, axis=1)[:, None], 1e-12)
+
+
+def ancestor_turns(points, parents, k):
+    """Degrees between each segment and the segment k steps up its branch."""
+    up = parents.copy()
+    for _ in range(k):
+        up = np.where(up >= 0, parents[np.maximum(up, 0)], -1)
+    ok = (parents >= 0) & (up >= 0) & (parents[np.maximum(up, 0)] >= 0)
+    mine = points[ok] - points[parents[ok]]
+    ancestor = points[up[ok]] - points[parents[up[ok]]]
+    cos = (mine * ancestor).sum(axis=1) / np.maximum(np.linalg.norm(mine, axis=1) * np.linalg.norm(ancestor, axis=1), 1e-12)
+    return np.degrees(np.arccos(np.clip(cos, -1, 1)))
+
+
+def turn_angles():
+    # The angle between each segment and its parent's segment, in degrees.
+    index_of = -np.ones(n, dtype=int)
+    index_of[np.where(child)[0]] = np.arange(child.sum())
+    mine = np.where(child)[0]
+    up = parent[mine]
+    has = parent[up] >= 0
+    a = seg_dir[index_of[mine[has]]]
+    b = seg_dir[index_of[up[has]]]
+    return np.degrees(np.arccos(np.clip((a * b).sum(axis=1), -1, 1)))
+
+
+if scene != "coral":
+    check(reached > 0.5, f"the tree reached its clouds: {reached:.2f} of the points died")
+
+if scene == "spruce":
+    height = hi[1] - lo[1]
+    low = p[(p[:, 1] > lo[1] + 0.25 * height) & (p[:, 1] < lo[1] + 0.45 * height)]
+    top = p[p[:, 1] > lo[1] + 0.8 * height]
+    r_low = np.percentile(np.hypot(low[:, 0], low[:, 2]), 90)
+    r_top = np.percentile(np.hypot(top[:, 0], top[:, 2]), 90)
+    check(r_low > 1.8 * r_top, f"a cone: wide low ({r_low:.2f}) and narrow at the top ({r_top:.2f})")
+elif scene == "heart":
+    crown = p[p[:, 1] > 1.8]
+    check(crown[:, 0].min() < -1.0 and crown[:, 0].max() > 1.0, "both lobes of the heart are reached")
+    notch = p[(np.abs(p[:, 0]) < 0.15) & (p[:, 1] > 3.5)]
+    check(len(notch) < 0.01 * n, f"the notch between the lobes stays empty: {len(notch)} nodes")
+elif scene == "teapot":
+    check(size[0] > 1.4 * size[2], f"spout and handle make it longer along X than Z: {size[0]:.2f} vs {size[2]:.2f}")
+elif scene == "krummholz":
+    check(size[1] < 0.3 * max(size[0], size[2]), f"it crawls: {size[1]:.2f} high, {size[0]:.2f} wide")
+elif scene == "weeping":
+    # Twig tips hang below the highest point of their path from the root (on an upright tree,
+    # tips are the tops of their paths: a droop near 0).
+    def droop(points, parents):
+        apex = points[:, 1].copy()
+        for i in range(len(points)):  # parents come before their children
+            if parents[i] >= 0:
+                apex[i] = max(apex[parents[i]], points[i, 1])
+        kids = np.bincount(parents[parents >= 0], minlength=len(points))
+        tip = kids == 0
+        return np.median(apex[tip] - points[tip, 1])
+    hang = droop(p, parent)
+    check(hang > 0.5, f"branches hang: the median tip is {hang:.2f} below its path's top")
+elif scene == "windswept":
+    # Against the same tree without the wind: the trunk leans downwind before its first fork.
+    def first_fork(points, parents):
+        kids = np.bincount(parents[parents >= 0], minlength=len(points))
+        return points[np.where(kids >= 2)[0][0]]
+    calm_p, calm_parent = variant("calm", "tree.bias=[0,0,0]")
+    fork, calm_fork = first_fork(p, parent), first_fork(calm_p, calm_parent)
+    check(fork[0] > calm_fork[0] + 0.2, f"the trunk leans downwind: first fork at x={fork[0]:.2f}, {calm_fork[0]:.2f} without the wind")
+elif scene == "cage":
+    r = np.linalg.norm(p[p[:, 1] > 1.0] - np.array([0, 2.0, 0]), axis=1)
+    check(np.median(r) > 1.15, f"branches run over the sphere: median distance {np.median(r):.2f} from the centre (radius 1.4)")
+    check((r < 0.7).mean() < 0.05, f"the inside stays hollow: {(r < 0.7).mean():.3f} of the nodes within 0.7")
+elif scene == "squiggly":
+    # Against the same tree without the dynamic bias: branches turn more over a few segments.
+    calm_p, calm_parent = variant("calm", "tree.dynamic_bias_magnitude=0")
+    turns, calm_turns = np.median(ancestor_turns(p, parent, 4)), np.median(ancestor_turns(calm_p, calm_parent, 4))
+    check(turns > 1.15 * calm_turns, f"squiggly: segments turn {turns:.1f} degrees over 4 steps, {calm_turns:.1f} without the dynamic bias")
+elif scene == "selfgen":
+    check(grown["clouds_spawned"] >= 2, f"clouds spawned: {grown['clouds_spawned']}")
+    check(hi[1] > 2.4 or max(abs(lo[0]), hi[0], abs(lo[2]), hi[2]) > 1.0, "the tree grew beyond its first cloud")
+elif scene == "forest":
+    check(entries["tree"]["output"]["trees"] == 5, f"five trees: {entries['tree']['output']['trees']}")
+    sizes = np.bincount(tree_id, minlength=5)
+    check(sizes.min() > 0.04 * n, f"each tree wins some of the canopy: {sizes.tolist()}")
+elif scene == "roots":
+    check(hi[1] <= 1e-3, f"everything below ground: highest node at y={hi[1]:.3f}")
+    check(lo[1] < -1.0 and size[0] > 1.5, f"the roots spread: depth {lo[1]:.2f}, width {size[0]:.2f}")
+elif scene == "coral":
+    holes = np.array([[0.45, 1.4, 0], [-0.45, 1.1, 0.25], [0, 1.7, -0.45]])
+    d = np.min(np.linalg.norm(p[:, None, :] - holes[None, :, :], axis=2), axis=1)
+    inside = (d < 0.2).mean()
+    # The pockets' cores are 3 x (4/3 pi 0.2^3) of a 1.2-radius ball: 1.4% of its volume.
+    check(inside < 0.004, f"the repulsion pockets stay clear: {inside:.4f} of the nodes in their cores")
+    check(reached > 0.4, f"the coral reached its attraction points: {reached:.2f} of all points died")
+else:
+    sys.exit(f"no checks for scene {scene}")
+
+if failures:
+    sys.exit(f"{scene}: {len(failures)} failure(s)")
+print(f"{scene}: ok ({n} nodes, {reached:.2f} reached, {report['seconds']:.1f} s)")
