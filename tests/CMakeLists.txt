@@ -71,3 +71,7 @@ foreach(scene spruce heart teapot krummholz weeping windswept cage squiggly self
            COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
                    $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scene_check ${scene})
 endforeach()
+
+add_test(NAME Random.BatchesReproduceAndRedrawStalledTrees
+         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_random.py
+                 $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/random_check)

@@ -1,4 +1,4 @@
-add_executable(scatree main.cpp farm.cpp $<TARGET_OBJECTS:scatree_nodes>)
+add_executable(scatree main.cpp farm.cpp random_batch.cpp $<TARGET_OBJECTS:scatree_nodes>)
 target_include_directories(scatree PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(scatree PRIVATE scatree_nodes scatree_graph scatree_render CLI11::CLI11 TBB::tbb yaml-cpp)
 # The path the README, tools and farm templates use.

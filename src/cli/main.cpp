@@ -11,6 +11,7 @@
 #include <regex>
 
 #include "cli/farm.h"
+#include "cli/random_batch.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -127,6 +128,21 @@ int main(int argc, char** argv) {
   contact->add_option("--columns", contact_columns, "frames per row (default: about 1.5 times as many as rows)")->check(CLI::Range(1, 1000));
   contact->add_option("--width", contact_width, "width of each frame on the sheet, in pixels")->check(CLI::Range(8, 8192));
 
+  cli::RandomSettings random_settings;
+  std::string random_out;
+  std::vector<int> random_resolution;
+  CLI::App* random = app.add_subcommand("random", "a batch of random trees: graph files, previews, info files, a contact sheet");
+  random->add_option("--count", random_settings.count, "trees in the batch")->check(CLI::Range(1, 100000));
+  random->add_option("--seed", random_settings.seed, "the batch's seed: the same seed draws the same trees")->check(CLI::Range(0LL, 2147483647LL));
+  random->add_option("--out", random_out, "the folder to write the batch into")->required();
+  random->add_option("--style", random_settings.style, "clouds, self-generating or mixed")
+      ->check(CLI::IsMember({"clouds", "self-generating", "mixed"}));
+  random->add_option("--detail", random_settings.detail, "scales the attraction point counts (the graphs' DETAIL variable)")
+      ->check(CLI::Range(0.01, 10.0));
+  random->add_option("--max-redraws", random_settings.max_redraws, "redraws of a tree that stalls before reaching its clouds")
+      ->check(CLI::Range(0, 100));
+  random->add_option("--resolution", random_resolution, "preview width and height")->expected(2)->check(CLI::Range(16, 8192));
+
   GraphOptions farm_options;
   std::string farm_out, farm_frames, farm_cache;
   int farm_chunk = 4;
@@ -183,6 +199,16 @@ int main(int argc, char** argv) {
       return 0;
     }
 
+    if (*random) {
+      random_settings.out = fs::absolute(random_out).lexically_normal();
+      if (random_resolution.size() == 2) random_settings.width = random_resolution[0], random_settings.height = random_resolution[1];
+      random_settings.jobs = threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency());
+      const int stalled = cli::run_random_batch(random_settings);
+      std::cout << "random batch in " << random_settings.out.string() << ": " << random_settings.count << " trees"
+                << (stalled ? ", " + std::to_string(stalled) + " still stalled" : std::string()) << ", contact sheet "
+                << (random_settings.out / "contact.png").string() << "\n";
+      return 0;
+    }
     if (*contact) {
       std::vector<render::Image> images;
       for (const std::string& input : contact_inputs) {
