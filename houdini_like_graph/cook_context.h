@@ -32,6 +32,7 @@ struct Limits {
 struct RunShared {
   int frame_start = 1, frame_end = 1;  // the graph's "frames", whatever --frame asks for
   std::string graph_hash;              // hex content hash of the graph file
+  bool renders = true;                 // deferred jobs will run (not --stage cook or sheets)
   std::vector<std::pair<std::string, std::function<void()>>> jobs;  // (label, job)
   struct Group {
     std::vector<std::filesystem::path> files;
@@ -77,6 +78,8 @@ class CookContext {
   int frame_start() const { return shared_->frame_start; }
   int frame_end() const { return shared_->frame_end; }
   const std::string& graph_hash() const { return shared_->graph_hash; }
+  // Whether this run carries out deferred work: a cook-only or sheets-only run drops it.
+  bool renders() const { return shared_->renders; }
   // Work to run once every frame has cooked, in parallel with other deferred work.
   void defer(std::string label, std::function<void()> job) { shared_->jobs.emplace_back(std::move(label), std::move(job)); }
   // Adds `file` to group `key`; after the deferred work, `finish` runs once with all of them.

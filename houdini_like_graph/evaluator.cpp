@@ -31,6 +31,7 @@ struct Evaluator::Instance {
 
 Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), options_(std::move(options)) {
   shared_.frame_start = graph_.frame_start;
+  shared_.renders = options_.stage == Stage::kAll || options_.stage == Stage::kRender;
   shared_.frame_end = graph_.frame_end;
   std::error_code ec;
   if (std::filesystem::is_regular_file(graph_.display_path, ec)) shared_.graph_hash = hash_file(graph_.display_path).hex();

@@ -141,7 +141,7 @@ NodeSpec declare_rop_povray() {
         log_info("wrote " + sheet.string());
       });
     }
-    c.wrote(exr);
+    if (c.renders()) c.wrote(exr);  // a cook-only run renders nothing, so it reports no frame
     return nullptr;
   });
   return spec;

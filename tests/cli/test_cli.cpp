@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -191,9 +192,25 @@ TEST_F(Cli, DotDrawsEveryEdgeAndCheckValidates) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
-TEST_F(Cli, DefaultSceneRuns) {
-  const auto result = test::run_scatree({"run", std::string(SCATREE_SOURCE_DIR) + "/scenes/default.json", "--var",
-                                         "OUT=" + (dir_ / "demo").string(), "--quiet"});
+TEST_F(Cli, DefaultSceneRunsAtFullSizeWithSmallFrames) {
+  // The demo's scene as it is (full-size growth and mesh), with two small frames.
+  const fs::path out = dir_ / "demo";
+  const auto result = test::run_scatree({"run", std::string(SCATREE_SOURCE_DIR) + "/scenes/default.json", "--var", "OUT=" + out.string(),
+                                         "--frames", "1-2", "--set", "turntable.resolution=[64,36]", "--set",
+                                         "preview.resolution=[64,36]", "--report", (dir_ / "report.json").string(), "--quiet"});
   ASSERT_EQ(result.exit_code, 0) << result.err;
-  EXPECT_FALSE(fs::is_empty(dir_ / "demo"));
+  for (const char* file : {"turntable.0001.exr", "turntable.0002.exr", "turntable.contact.png", "preview.0001.png", "preview.0002.png",
+                           "tree.obj", "tree_skeleton.ply", "crown.vdb", "attractors.ply"}) {
+    EXPECT_GT(fs::file_size(out / file), 0u) << file;
+  }
+  std::ifstream in(dir_ / "report.json");
+  const nlohmann::json report = nlohmann::json::parse(in);
+  for (const auto& entry : report["nodes"]) {
+    if (entry["name"] == "tree") {
+      // The grown tree reaches its crown: most attraction points die.
+      EXPECT_GT(entry["output"]["killed"].get<double>(), 0.8 * entry["output"]["points"].get<double>());
+      EXPECT_GT(entry["output"]["nodes"].get<int>(), 5000);
+    }
+    if (entry["name"] == "mesh") EXPECT_GT(entry["output"]["faces"].get<int>(), 100000);
+  }
 }

@@ -70,6 +70,8 @@ reports = {os.path.basename(p): json.load(open(p)) for p in glob.glob(os.path.jo
 check(sorted(reports) == ["contact.json", "cook.json", "render.1-2.json", "render.3-3.json"], f"reports: {sorted(reports)}")
 cooked = {e["name"]: e["cache"] for e in reports.get("cook.json", {}).get("nodes", [])}
 check(cooked.get("tree") == "miss", f"Cook grows the tree: {cooked}")
+cook_files = [f for e in reports.get("cook.json", {}).get("nodes", []) for f in e["output"].get("files", [])]
+check(not any(f.endswith(".exr") for f in cook_files), f"Cook reports no frame it did not render: {cook_files}")
 for name in ("render.1-2.json", "render.3-3.json", "contact.json"):
     for entry in reports.get(name, {}).get("nodes", []):
         if entry["type"] != "rop_povray":
