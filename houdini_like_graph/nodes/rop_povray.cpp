@@ -52,6 +52,8 @@ NodeSpec declare_rop_povray() {
       .param(param::integer("max_faces", 400000, "face budget for the bark: bigger meshes are decimated first (POV-Ray "
                                                  "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
                  .at_least(0).at_most(1000000000))
+      .param(param::choice("ground", "lowest", {"lowest", "origin", "none"},
+                           "the shadow-catching ground disc: under the lowest point of the bark, at y = 0, or none"))
       .param(param::flag("keep_scene", false, "keep each frame's POV-Ray scene (.<name>.<frame>.pov) beside the EXR, to "
                                                "inspect or re-render it by hand"))
       .param(param::flag("contact_sheet", true, "with several frames, write <name>.contact.png beside them"))
@@ -94,8 +96,12 @@ NodeSpec declare_rop_povray() {
     const auto resolution = c.vec2("resolution");
     scene.width = static_cast<int>(resolution[0]), scene.height = static_cast<int>(resolution[1]);
     render::bounding_sphere({&bark, leaves}, scene.centre, scene.radius);
-    scene.ground_y = 1e300;
-    for (const Vec3f& p : bark.positions) scene.ground_y = std::min(scene.ground_y, static_cast<double>(p.y));
+    const std::string ground = c.text("ground");
+    scene.ground = ground != "none";
+    scene.ground_y = ground == "origin" ? 0.0 : 1e300;
+    if (ground == "lowest") {
+      for (const Vec3f& p : bark.positions) scene.ground_y = std::min(scene.ground_y, static_cast<double>(p.y));
+    }
     const render::Orbit orbit = read_orbit(c);
     scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(), scene.width,
                                         scene.height);

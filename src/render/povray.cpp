@@ -226,11 +226,13 @@ void write_frame_scene(const fs::path& path, const FrameScene& s) {
     out << "object { Scatree_Bark }\n";
     if (s.leaves) out << "object { Scatree_Leaves }\n";
     // The ground catches the tree's shadow on a disc that fades to transparent at its rim.
-    std::snprintf(buffer, sizeof(buffer),
-                  "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
-                  " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
-                  s.radius * 1.15, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
-    out << buffer;
+    if (s.ground) {
+      std::snprintf(buffer, sizeof(buffer),
+                    "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
+                    " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
+                    s.radius * 1.15, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
+      out << buffer;
+    }
     if (!out.flush()) throw RuntimeError("cannot write " + path.string());
   }
   file.commit();

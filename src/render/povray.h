@@ -48,6 +48,7 @@ struct FrameScene {
   Vec3d centre;              // of the tree, for the ground and the light
   double radius = 1.0;
   double ground_y = 0.0;
+  bool ground = true;        // the shadow-catching disc at ground_y
   bool leaves = false;
   std::string quality = "preview";  // or "final"
   int width = 640, height = 360;

@@ -178,6 +178,36 @@ TEST_F(RenderTest, APovRayFailureCarriesItsLogAndLeavesNoExr) {
   for (const auto& e : fs::directory_iterator(dir_)) EXPECT_EQ(e.path().filename().string().find(".broken"), std::string::npos) << e.path();
 }
 
+TEST_F(RenderTest, TheGroundDiscCatchesAlphaBelowTheTreeUnlessItIsOff) {
+  // An octahedron standing on its tip, seen from 35 degrees up: with the ground on, the disc fills
+  // the bottom rows with alpha; with it off, they stay clear.
+  io::Mesh bark;
+  bark.positions = {Vec3f(0, 0, 0), Vec3f(0, 2, 0), Vec3f(0.5f, 1, 0), Vec3f(-0.5f, 1, 0), Vec3f(0, 1, 0.5f), Vec3f(0, 1, -0.5f)};
+  bark.triangles = {{0, 2, 4}, {0, 4, 3}, {0, 3, 5}, {0, 5, 2}, {1, 4, 2}, {1, 3, 4}, {1, 5, 3}, {1, 2, 5}};
+  render::write_geometry_include(dir_ / "octa.inc", bark, nullptr, "oak", 0.05);
+  double bottom_alpha[2] = {0, 0};
+  for (int ground = 0; ground < 2; ++ground) {
+    render::FrameScene scene;
+    scene.include_name = "octa.inc";
+    scene.width = 48, scene.height = 32;
+    render::bounding_sphere({&bark}, scene.centre, scene.radius);
+    scene.ground = ground == 1;
+    scene.ground_y = 0.0;
+    render::Orbit orbit;
+    orbit.elevation = 35;
+    scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, 1, 1, 1, scene.width, scene.height);
+    const fs::path pov = dir_ / ("g" + std::to_string(ground) + ".pov");
+    const fs::path exr = dir_ / ("g" + std::to_string(ground) + ".exr");
+    render::write_frame_scene(pov, scene);
+    render::run_povray(pov, exr, scene, {});
+    const render::Image image = render::read_exr(exr);
+    for (int y = image.height - 4; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x) bottom_alpha[ground] += image.at(x, y)[3];
+  }
+  EXPECT_LT(bottom_alpha[0], 1.0);                  // no disc: only the tree, which ends above these rows
+  EXPECT_GT(bottom_alpha[1], 0.2 * 4 * 48);         // the disc covers a good part of them
+}
+
 TEST(Images, ExrRoundTripsHalfPixelsAndAttributes) {
   const fs::path dir = fs::temp_directory_path() / ("scatree-exr-" + std::to_string(::getpid()));
   fs::create_directories(dir);
