@@ -246,6 +246,7 @@ int main(int argc, char** argv) {
       settings.folder = fs::absolute(farm_out).parent_path().lexically_normal();
       settings.scatree = fs::absolute(settings.scatree).lexically_normal();
       const cli::FarmTemplate job = cli::job_template(settings);
+      fs::create_directories(settings.folder);
       write_file_atomically(farm_out, job.yaml);
       for (const std::string& missing : job.without_default) {
         log_warning(farm_out + ": " + missing.substr(0, missing.find('=')) + " lies outside the template's folder, where Open "
