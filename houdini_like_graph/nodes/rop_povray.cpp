@@ -60,12 +60,6 @@ NodeSpec declare_rop_povray() {
       .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
                  .at_most(2147483647));
   orbit_params(spec);
-  spec.check_params = [](const nlohmann::json& p) {
-    const auto r = p["resolution"];
-    if (r[0].get<long long>() < 1 || r[1].get<long long>() < 1 || r[0].get<long long>() > 16384 || r[1].get<long long>() > 16384) {
-      throw ParamProblem("resolution", "expected a width and height from 1 to 16384 pixels");
-    }
-  };
   spec.cooks([](CookContext& c) -> DataPtr {
     render::find_povray();  // a missing POV-Ray fails now, not after every frame has cooked
     io::Mesh bark = c.input_as<MeshData>(0).mesh();

@@ -21,12 +21,6 @@ NodeSpec declare_rop_preview() {
       .param(param::int2("resolution", {512, 512}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::integer("ao_samples", 4, "ambient occlusion rays per pixel").at_least(0).at_most(256));
   orbit_params(spec);
-  spec.check_params = [](const nlohmann::json& p) {
-    const auto r = p["resolution"];
-    if (r[0].get<long long>() < 1 || r[1].get<long long>() < 1 || r[0].get<long long>() > 16384 || r[1].get<long long>() > 16384) {
-      throw ParamProblem("resolution", "expected a width and height from 1 to 16384 pixels");
-    }
-  };
   spec.cooks([](CookContext& c) -> DataPtr {
     const skeleton::Skeleton& tree = c.input_as<SkeletonData>(0).skeleton();
     const io::Mesh* leaves = c.input_count() > 1 ? &c.input_as<MeshData>(1).mesh() : nullptr;
