@@ -51,6 +51,7 @@ add_test(NAME Usda.OpensInUsdAndMatchesTheObj
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/usda_check)
 add_executable(bench_tubes bench/bench_tubes.cpp)
 target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_meshing scatree_volume OpenVDB::openvdb benchmark::benchmark)
+target_include_directories(bench_tubes PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 scatree_test(test_render render/test_render.cpp)

@@ -13,12 +13,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <map>
 
 #include "core/random.h"
 #include "meshing/cleanup.h"
 #include "meshing/mesh_checks.h"
 #include "sca/growth.h"
+#include "support/mesh_metrics.h"
 #include "tubes/tubes.h"
 #include "volume/level_set_grid.h"
 #include "volume/level_set_to_mesh.h"
@@ -129,22 +129,11 @@ void quality(const char* name, const io::Mesh& mesh, std::uint64_t active) {
     error.push_back(std::fabs(d) / kVoxel);
   }
   std::sort(error.begin(), error.end());
-  // Edges whose faces turn by more than 40 degrees.
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::size_t>> faces_of;
-  std::vector<Vec3d> normal(mesh.triangles.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const auto& t = mesh.triangles[f];
-    const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
-    normal[f] = ((b - a) % (c - a)).normalized();
-    for (int k = 0; k < 3; ++k) faces_of[std::minmax(t[k], t[(k + 1) % 3])].push_back(f);
-  }
-  std::size_t sharp = 0;
-  for (const auto& [edge, faces] : faces_of) sharp += faces.size() == 2 && (normal[faces[0]] ^ normal[faces[1]]) < std::cos(40.0 * M_PI / 180.0);
   std::printf("%-26s active_voxels=%llu faces=%zu pieces=%zu boundary_edges=%zu non_manifold_edges=%zu "
               "volume=%s p99_error_voxels=%.3f sharp_edges=%.2f%%\n",
               name, static_cast<unsigned long long>(active), mesh.triangles.size(), r.components, r.boundary_edges,
               r.non_manifold_edges, r.volume > 0 ? "outward" : "inward", error[error.size() * 99 / 100],
-              100.0 * static_cast<double>(sharp) / static_cast<double>(faces_of.size()));
+              100.0 * test::sharp_edge_fraction(mesh, 40.0));
 }
 
 }  // namespace

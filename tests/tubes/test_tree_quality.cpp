@@ -5,12 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include "core/random.h"
 #include "meshing/cleanup.h"
 #include "meshing/mesh_checks.h"
 #include "sca/growth.h"
+#include "support/mesh_metrics.h"
 #include "skeleton/skeleton.h"
 #include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
@@ -42,24 +42,6 @@ skeleton::Skeleton grown_tree() {
   pipe.tip_radius = 0.004;
   pipe.exponent = 2.5;
   return skeleton::pipe_radii(tree, pipe);
-}
-
-// The fraction of edges whose two faces meet at more than `degrees` (by index, each edge once).
-double sharp_edge_fraction(const io::Mesh& mesh, double degrees) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::size_t>> faces_of;
-  std::vector<Vec3d> normal(mesh.triangles.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const auto& t = mesh.triangles[f];
-    const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
-    normal[f] = ((b - a) % (c - a)).normalized();
-    for (int k = 0; k < 3; ++k) faces_of[std::minmax(t[k], t[(k + 1) % 3])].push_back(f);
-  }
-  std::size_t sharp = 0;
-  const double limit = std::cos(degrees * M_PI / 180.0);
-  for (const auto& [edge, faces] : faces_of) {
-    if (faces.size() == 2 && (normal[faces[0]] ^ normal[faces[1]]) < limit) ++sharp;
-  }
-  return static_cast<double>(sharp) / static_cast<double>(faces_of.size());
 }
 
 // |distance| from p to the exact union of round cones, over every segment.
@@ -115,7 +97,7 @@ TEST(TreeQuality, TheMeshIsOneClosedOutwardGenusZeroPieceWithoutSelfIntersection
       std::sort(error.begin(), error.end());
       EXPECT_LT(error[error.size() * 99 / 100], 0.25);
     } else {
-      EXPECT_LT(sharp_edge_fraction(mesh, 40.0), 0.005);
+      EXPECT_LT(test::sharp_edge_fraction(mesh, 40.0), 0.005);
 
     }
   }
