@@ -48,16 +48,10 @@ parent = np.asarray(v["parent"]).astype(int)
 tree_id = np.asarray(v["tree"]).astype(int)
 n = len(p)
 check(n > 200, f"the skeleton has {n} nodes")
-child = parent >= 0
-seg = p[child] - p[parent[child]]
-seg_len = np.linalg.norm(seg, axis=1)
-seg_dir = seg / np.maximum(seg_len[:, None], 1e-12)
 grown = entries["tree"]["output"]
 reached = grown["killed"] / max(grown["points"], 1)
 lo, hi = p.min(axis=0), p.max(axis=0)
 size = hi - lo
-children = np.bincount(parent[child], minlength=n)
-tips = np.where(children == 0)[0]
 
 
 def variant(name, *sets):
@@ -74,10 +68,8 @@ def variant(name, *sets):
     return np.stack([q["x"], q["y"], q["z"]], axis=1).astype(float), np.asarray(q["parent"]).astype(int)
 
 
-def directions(points, parents):
-    has = parents >= 0
-    d = points[has] - points[parents[has]]
-    return d / np.maximum(np.linalg.norm(d, axis=1)[:, None], 1e-12)
+def child_counts(parents):
+    return np.bincount(parents[parents >= 0], minlength=len(parents))
 
 
 def ancestor_turns(points, parents, k):
@@ -90,18 +82,6 @@ def ancestor_turns(points, parents, k):
     ancestor = points[up[ok]] - points[parents[up[ok]]]
     cos = (mine * ancestor).sum(axis=1) / np.maximum(np.linalg.norm(mine, axis=1) * np.linalg.norm(ancestor, axis=1), 1e-12)
     return np.degrees(np.arccos(np.clip(cos, -1, 1)))
-
-
-def turn_angles():
-    # The angle between each segment and its parent's segment, in degrees.
-    index_of = -np.ones(n, dtype=int)
-    index_of[np.where(child)[0]] = np.arange(child.sum())
-    mine = np.where(child)[0]
-    up = parent[mine]
-    has = parent[up] >= 0
-    a = seg_dir[index_of[mine[has]]]
-    b = seg_dir[index_of[up[has]]]
-    return np.degrees(np.arccos(np.clip((a * b).sum(axis=1), -1, 1)))
 
 
 if scene != "coral":
@@ -131,16 +111,14 @@ elif scene == "weeping":
         for i in range(len(points)):  # parents come before their children
             if parents[i] >= 0:
                 apex[i] = max(apex[parents[i]], points[i, 1])
-        kids = np.bincount(parents[parents >= 0], minlength=len(points))
-        tip = kids == 0
+        tip = child_counts(parents) == 0
         return np.median(apex[tip] - points[tip, 1])
     hang = droop(p, parent)
     check(hang > 0.5, f"branches hang: the median tip is {hang:.2f} below its path's top")
 elif scene == "windswept":
     # Against the same tree without the wind: the trunk leans downwind before its first fork.
     def first_fork(points, parents):
-        kids = np.bincount(parents[parents >= 0], minlength=len(points))
-        return points[np.where(kids >= 2)[0][0]]
+        return points[np.where(child_counts(parents) >= 2)[0][0]]
     calm_p, calm_parent = variant("calm", "tree.bias=[0,0,0]")
     fork, calm_fork = first_fork(p, parent), first_fork(calm_p, calm_parent)
     check(fork[0] > calm_fork[0] + 0.2, f"the trunk leans downwind: first fork at x={fork[0]:.2f}, {calm_fork[0]:.2f} without the wind")
