@@ -238,9 +238,8 @@ DataPtr Evaluator::cook(Instance& instance) {
 void Evaluator::run_deferred() {
   // Renders and other deferred work, --jobs at a time; the first failure stops the rest.
   auto& jobs = shared_.jobs;
-  const bool render = options_.stage == Stage::kAll || options_.stage == Stage::kRender;
   const bool sheets = options_.stage == Stage::kAll || options_.stage == Stage::kSheets;
-  if (!render) {
+  if (!shared_.renders) {
     if (!jobs.empty()) log_info("stage " + std::string(sheets ? "sheets" : "cook") + ": " + std::to_string(jobs.size()) + " render(s) left for the render stage");
     jobs.clear();
   }

@@ -136,8 +136,7 @@ NodeSpec declare_rop_povray() {
         if (frames.size() < 2) return;
         std::vector<render::Image> images;
         for (const auto& f : frames) images.push_back(render::read_exr(f));
-        const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(frames.size()) * 1.5)));
-        render::write_png(sheet, render::contact_sheet(images, columns, std::min(320, images.front().width)));
+        render::write_png(sheet, render::contact_sheet(images, 0, std::min(320, images.front().width)));
         log_info("wrote " + sheet.string());
       });
     }

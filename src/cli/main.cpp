@@ -4,7 +4,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -215,9 +214,7 @@ int main(int argc, char** argv) {
         const fs::path path(input);
         images.push_back(path.extension() == ".png" ? render::read_png(path) : render::read_exr(path));
       }
-      const int columns = contact_columns > 0 ? contact_columns
-                                              : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(images.size()) * 1.5)));
-      render::write_png(contact_out, render::contact_sheet(images, columns, contact_width));
+      render::write_png(contact_out, render::contact_sheet(images, contact_columns, contact_width));
       log_info("wrote " + contact_out + " (" + std::to_string(images.size()) + " frames)");
       return 0;
     }
@@ -226,7 +223,7 @@ int main(int argc, char** argv) {
       cli::FarmSettings settings;
       std::error_code ec;
       settings.scatree = fs::read_symlink("/proc/self/exe", ec);
-      if (ec) settings.scatree = fs::absolute(argv[0]);
+      if (ec) settings.scatree = fs::absolute(argv[0]).lexically_normal();
       settings.graph = fs::absolute(farm_options.path).lexically_normal();
       settings.output = g.folder / "out";
       for (const std::string& v : farm_options.vars) {
@@ -244,7 +241,6 @@ int main(int argc, char** argv) {
       settings.frame_end = frames.empty() ? g.frame_end : frames.back();
       settings.chunk = farm_chunk;
       settings.folder = fs::absolute(farm_out).parent_path().lexically_normal();
-      settings.scatree = fs::absolute(settings.scatree).lexically_normal();
       const cli::FarmTemplate job = cli::job_template(settings);
       fs::create_directories(settings.folder);
       write_file_atomically(farm_out, job.yaml);

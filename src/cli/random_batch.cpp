@@ -259,8 +259,7 @@ int run_random_batch(const RandomSettings& settings) {
   }
   std::vector<render::Image> images;
   for (const auto& p : previews) images.push_back(render::read_png(p));
-  const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(images.size()) * 1.5)));
-  render::write_png(settings.out / "contact.png", render::contact_sheet(images, columns, std::min(320, settings.width)));
+  render::write_png(settings.out / "contact.png", render::contact_sheet(images, 0, std::min(320, settings.width)));
   write_file_atomically(settings.out / "batch.json",
                         json({{"seed", settings.seed}, {"style", settings.style}, {"count", settings.count}, {"detail", settings.detail},
                               {"stalled", stalled_trees}, {"trees", batch}})

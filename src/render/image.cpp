@@ -161,6 +161,7 @@ void write_png(const fs::path& path, const Image& image, double exposure) {
 
 Image contact_sheet(const std::vector<Image>& frames, int columns, int tile_width) {
   if (frames.empty()) throw RuntimeError("a contact sheet needs at least one frame");
+  if (columns <= 0) columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(frames.size()) * 1.5)));
   columns = std::max(1, std::min(columns, static_cast<int>(frames.size())));
   const Image& first = frames.front();
   const int tile_height = std::max(1, static_cast<int>(std::lround(static_cast<double>(tile_width) * first.height / first.width)));

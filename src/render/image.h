@@ -42,7 +42,7 @@ void write_png(const std::filesystem::path& path, const Image& image, double exp
 // RuntimeError naming the file.
 Image read_png(const std::filesystem::path& path);
 
-// Frames side by side in a grid `columns` wide, each scaled to `tile_width`, over a grey
+// Frames side by side in a grid `columns` wide (0: about 1.5 times as many columns as rows), each scaled to `tile_width`, over a grey
 // checkerboard where they are transparent. Frames of different sizes are scaled alike.
 Image contact_sheet(const std::vector<Image>& frames, int columns, int tile_width);
 
