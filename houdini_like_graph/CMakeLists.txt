@@ -6,6 +6,7 @@ add_library(scatree_graph STATIC
   disk_cache.cpp
   evaluator.cpp
   graph.cpp
+  limits.cpp
   registry.cpp
   resolve.cpp
   suggest.cpp

@@ -39,7 +39,31 @@ const DataPtr& CookContext::input(std::size_t index) const {
   return inputs_[index];
 }
 
+void CookContext::require(unsigned use, const char* what) const {
+  if (!(spec_.context_uses & use)) {
+    throw std::logic_error("node type " + spec_.type + " reads " + what + " without declaring it (NodeSpec::uses)");
+  }
+}
+
+int CookContext::frame() const {
+  require(kUsesFrame, "the frame");
+  return frame_;
+}
+int CookContext::frame_start() const {
+  require(kUsesFrameRange, "the frame range");
+  return shared_->frame_start;
+}
+int CookContext::frame_end() const {
+  require(kUsesFrameRange, "the frame range");
+  return shared_->frame_end;
+}
+const std::string& CookContext::graph_hash() const {
+  require(kUsesGraphHash, "the graph hash");
+  return shared_->graph_hash;
+}
+
 RandomStream CookContext::random(const std::string& purpose) const {
+  require(kUsesName, "its name for a random stream");
   const auto seed = static_cast<std::uint64_t>(spec_.find_param("seed") ? integer("seed") : 0);
   return RandomStream(seed, node_ + "/" + purpose);
 }

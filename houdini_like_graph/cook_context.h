@@ -23,7 +23,8 @@ struct NodeSpec;
 // Budgets from the command line that no graph may exceed.
 struct Limits {
   std::uint64_t max_voxels = 2'000'000'000ULL;  // per grid, over its bounding box (--max-voxels)
-  std::uint64_t max_points = 100'000'000ULL;    // per point cloud (--max-points)
+  std::uint64_t max_points = 100'000'000ULL;    // per point cloud, after merging and spawning (--max-points)
+  std::uint64_t max_nodes = 50'000'000ULL;      // per grown skeleton (--max-nodes)
 };
 
 // What a whole run shares with the nodes it cooks: the graph's frame range and content hash, and
@@ -46,9 +47,10 @@ class CookContext {
   CookContext(const NodeSpec& spec, std::string node, int frame, const nlohmann::json& params,
               std::vector<DataPtr> inputs, Where where, Limits limits = {});
 
+  // The node's name, for messages; a result that depends on it must declare kUsesName.
   const std::string& node() const { return node_; }
   const Limits& limits() const { return limits_; }
-  int frame() const { return frame_; }
+  int frame() const;  // needs kUsesFrame
 
   double number(const std::string& name) const;
   long long integer(const std::string& name) const;
@@ -66,7 +68,7 @@ class CookContext {
     return dynamic_cast<const T&>(*input(index));
   }
 
-  // A random stream keyed by the node's `seed` parameter, its name and a purpose.
+  // A random stream keyed by the node's `seed` parameter, its name and a purpose (kUsesName).
   RandomStream random(const std::string& purpose) const;
 
   // Output nodes list what they wrote, for the report.
@@ -75,9 +77,9 @@ class CookContext {
 
   // The run's shared state; a context made outside a run (tests) has its own.
   void share(RunShared* shared) { shared_ = shared; }
-  int frame_start() const { return shared_->frame_start; }
-  int frame_end() const { return shared_->frame_end; }
-  const std::string& graph_hash() const { return shared_->graph_hash; }
+  int frame_start() const;                // needs kUsesFrameRange
+  int frame_end() const;                  // needs kUsesFrameRange
+  const std::string& graph_hash() const;  // needs kUsesGraphHash
   // Whether this run carries out deferred work: a cook-only or sheets-only run drops it.
   bool renders() const { return shared_->renders; }
   // Work to run once every frame has cooked, in parallel with other deferred work.
@@ -96,6 +98,7 @@ class CookContext {
 
  private:
   const nlohmann::json& get(const std::string& name) const;
+  void require(unsigned use, const char* what) const;
 
   const NodeSpec& spec_;
   std::string node_;

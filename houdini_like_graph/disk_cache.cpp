@@ -1,7 +1,10 @@
 #include "houdini_like_graph/disk_cache.h"
 
+#include <sys/stat.h>
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -19,7 +22,7 @@ void put_u64(std::string& out, std::uint64_t value) {
   for (int i = 0; i < 8; ++i) out += static_cast<char>(value >> (8 * i));
 }
 
-std::uint64_t get_u64(const std::string& in, std::size_t offset) {
+std::uint64_t get_u64(std::string_view in, std::size_t offset) {
   std::uint64_t value = 0;
   for (int i = 0; i < 8; ++i) value |= static_cast<std::uint64_t>(static_cast<unsigned char>(in[offset + i])) << (8 * i);
   return value;
@@ -27,6 +30,46 @@ std::uint64_t get_u64(const std::string& in, std::size_t offset) {
 
 // Layout: magic, kind, key (2 x u64), payload size, payload hash (2 x u64), payload.
 constexpr std::size_t kHeaderSize = sizeof(kMagic) + 8 * 6;
+
+// Reads a regular file (no link, device or FIFO) of exactly `expected` bytes, or fails.
+bool read_regular_file(const fs::path& path, std::string& bytes, std::string& problem) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno != ENOENT) problem = "cannot open: " + std::string(std::strerror(errno));
+    return false;
+  }
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat info {};
+  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    problem = "not a regular file";
+    return false;
+  }
+  char header[kHeaderSize];
+  if (static_cast<std::size_t>(info.st_size) < kHeaderSize ||
+      ::pread(fd, header, kHeaderSize, 0) != static_cast<ssize_t>(kHeaderSize)) {
+    problem = "bad header";
+    return false;
+  }
+  const std::uint64_t payload = get_u64(std::string_view(header, kHeaderSize), sizeof(kMagic) + 24);
+  if (payload != static_cast<std::uint64_t>(info.st_size) - kHeaderSize) {
+    problem = "its size does not match its header";
+    return false;
+  }
+  bytes.resize(static_cast<std::size_t>(info.st_size));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::pread(fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
+    if (n <= 0) {
+      problem = "truncated";
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -41,48 +84,64 @@ fs::path DiskCache::entry_path(const Hash128& hash) const {
   return folder_ / hex.substr(0, 2) / (hex + ".bin");
 }
 
-DataPtr DiskCache::load(const Hash128& hash, DataKind kind) const {
-  const fs::path path = entry_path(hash);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return nullptr;
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string bytes = buffer.str();
+DataPtr decode_cache_entry(std::string_view bytes, const Hash128& key, DataKind kind, std::string* problem) {
   auto damaged = [&](const std::string& why) -> DataPtr {
-    log_warning("cache entry " + path.string() + " is damaged (" + why + "); cooking again");
+    if (problem) *problem = why;
     return nullptr;
   };
   if (bytes.size() < kHeaderSize || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) return damaged("bad header");
-  std::size_t at = sizeof(kMagic);
+  const std::size_t at = sizeof(kMagic);
   if (get_u64(bytes, at) != static_cast<std::uint64_t>(kind)) return damaged("wrong kind");
-  if (get_u64(bytes, at + 8) != hash.high || get_u64(bytes, at + 16) != hash.low) return damaged("wrong key");
-  const std::uint64_t size = get_u64(bytes, at + 24);
-  if (bytes.size() != kHeaderSize + size) return damaged("truncated");
-  const std::string payload = bytes.substr(kHeaderSize);
+  if (get_u64(bytes, at + 8) != key.high || get_u64(bytes, at + 16) != key.low) return damaged("wrong key");
+  if (get_u64(bytes, at + 24) != bytes.size() - kHeaderSize) return damaged("truncated");
+  const std::string_view payload = bytes.substr(kHeaderSize);
   const Hash128 check = hash_bytes(payload);
   if (get_u64(bytes, at + 32) != check.high || get_u64(bytes, at + 40) != check.low) return damaged("checksum");
-  std::istringstream stream(payload);
+  std::istringstream stream{std::string(payload)};
   try {
-    return load_data(kind, stream);
+    DataPtr data = load_data(kind, stream);
+    if (stream.peek() != std::istringstream::traits_type::eof()) return damaged("trailing bytes");
+    return data;
   } catch (const std::exception& e) {
     return damaged(e.what());
   }
 }
 
-void DiskCache::store(const Hash128& hash, const Data& data) const {
+std::string encode_cache_entry(const Hash128& key, const Data& data) {
   std::ostringstream payload_stream;
   data.save(payload_stream);
   const std::string payload = payload_stream.str();
   const Hash128 check = hash_bytes(payload);
   std::string bytes(kMagic, sizeof(kMagic));
   put_u64(bytes, static_cast<std::uint64_t>(data.kind()));
-  put_u64(bytes, hash.high);
-  put_u64(bytes, hash.low);
+  put_u64(bytes, key.high);
+  put_u64(bytes, key.low);
   put_u64(bytes, payload.size());
   put_u64(bytes, check.high);
   put_u64(bytes, check.low);
   bytes += payload;
-  write_file_atomically(entry_path(hash), bytes);
+  return bytes;
+}
+
+DataPtr DiskCache::load(const Hash128& hash, DataKind kind) const {
+  const fs::path path = entry_path(hash);
+  std::string bytes, problem;
+  DataPtr data;
+  if (read_regular_file(path, bytes, problem)) data = decode_cache_entry(bytes, hash, kind, &problem);
+  if (!data && !problem.empty()) log_warning("cache entry " + path.string() + " is damaged (" + problem + "); cooking again");
+  return data;
+}
+
+bool DiskCache::store(const Hash128& hash, const Data& data, std::string* problem) const {
+  try {
+    write_file_atomically(entry_path(hash), encode_cache_entry(hash, data));
+    return true;
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const std::exception& e) {
+    if (problem) *problem = e.what();
+    return false;
+  }
 }
 
 }  // namespace scatree::graph

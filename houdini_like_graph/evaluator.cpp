@@ -1,6 +1,8 @@
 #include "houdini_like_graph/evaluator.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <mutex>
 #include <thread>
@@ -8,10 +10,12 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/log.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/disk_cache.h"
+#include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/resolve.h"
 #include "houdini_like_graph/suggest.h"
 
@@ -25,6 +29,7 @@ struct Evaluator::Instance {
   int frame = 0;
   json params;
   std::vector<Instance*> inputs;  // the selected connections, in port order
+  bool resolved = false;
   Hash128 hash;
   bool hashed = false;
 };
@@ -34,7 +39,10 @@ Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), op
   shared_.renders = options_.stage == Stage::kAll || options_.stage == Stage::kRender;
   shared_.frame_end = graph_.frame_end;
   std::error_code ec;
-  if (std::filesystem::is_regular_file(graph_.display_path, ec)) shared_.graph_hash = hash_file(graph_.display_path).hex();
+  if (std::filesystem::is_regular_file(graph_.display_path, ec)) {
+    shared_.graph_hash = hash_file(graph_.display_path).hex();
+    inputs_.add(graph_.display_path);
+  }
 }
 Evaluator::~Evaluator() = default;
 
@@ -57,48 +65,31 @@ void Evaluator::plan() {
     for (const std::string& name : options_.outputs) {
       const GraphNode* node = graph_.find(name);
       if (!node) {
-        throw GraphError("command line (--node " + name + "): no node named '" + name + "'" +
+        throw GraphError("command line (--node " + shortened(name) + "): no node named '" + shortened(name) + "'" +
                          did_you_mean(name, graph_.node_names()));
       }
       outputs_.push_back(node);
     }
   }
 
+  const int frame_start = graph_.has_frames ? graph_.frame_start : frames_.front();
+  const int frame_end = graph_.has_frames ? graph_.frame_end : frames_.back();
+  resolver_ = std::make_unique<ParamResolver>(graph_, frame_start, frame_end);
   for (int frame : frames_) {
     for (const GraphNode* node : outputs_) instantiate(*node, frame);
   }
+  check_outputs();
 
-  // Output files: never onto an input, and never two nodes onto one file.
-  std::set<std::string> inputs;
-  std::map<std::pair<std::string, int>, std::string> writers;
-  for (const auto& [key, instance] : instances_) {
-    for (const ParamSpec& spec : instance->node->spec->params) {
-      if (spec.type == ParamType::kInputFile) inputs.insert(instance->params[spec.name].get<std::string>());
-    }
-  }
-  for (const auto& [key, instance] : instances_) {
-    for (const ParamSpec& spec : instance->node->spec->params) {
-      if (spec.type != ParamType::kOutputFile) continue;
-      const std::string path = instance->params[spec.name].get<std::string>();
-      const Where where = graph_.where(*instance->node, spec.name);
-      if (inputs.count(path)) {
-        throw GraphError(where.prefix() + "would overwrite the input file " + path + "; inputs are never touched");
-      }
-      auto [it, added] = writers.emplace(std::make_pair(path, instance->frame), instance->node->name);
-      if (!added && it->second != instance->node->name) {
-        throw GraphError(where.prefix() + "node '" + it->second + "' writes " + path + " too");
-      }
-    }
-  }
-
-  // Content hashes (this reads the input files), and the last frame that needs each result, so
+  // Content keys (this reads the input files), and the last frame that needs each result, so
   // memory is released as frames finish.
   for (std::size_t f = 0; f < frames_.size(); ++f) {
+    std::set<const Instance*> seen;
     for (const GraphNode* node : outputs_) {
       std::vector<Instance*> stack = {instances_.at({node->name, frames_[f]}).get()};
       while (!stack.empty()) {
         Instance* instance = stack.back();
         stack.pop_back();
+        if (!seen.insert(instance).second) continue;
         last_use_[hash(*instance)] = f;
         stack.insert(stack.end(), instance->inputs.begin(), instance->inputs.end());
       }
@@ -108,17 +99,79 @@ void Evaluator::plan() {
   planned_ = true;
 }
 
-Evaluator::Instance& Evaluator::instantiate(const GraphNode& node, int frame) {
-  auto& slot = instances_[{node.name, frame}];
-  if (slot) return *slot;
-  slot = std::make_unique<Instance>();
-  Instance& instance = *slot;
-  instance.node = &node;
-  instance.frame = frame;
-  const int frame_start = graph_.has_frames ? graph_.frame_start : frames_.front();
-  const int frame_end = graph_.has_frames ? graph_.frame_end : frames_.back();
-  ParamResolver resolver(graph_, frame_start, frame_end);
-  instance.params = resolver.resolve_node(node, frame);
+void Evaluator::check_outputs() {
+  // Output files: never onto an input, however the path is spelled (compared by device and
+  // inode), and never two nodes onto one file.
+  for (const auto& [key, instance] : instances_) {
+    for (const ParamSpec& spec : instance->node->spec->params) {
+      if (spec.type == ParamType::kInputFile) inputs_.add(instance->params[spec.name].get<std::string>());
+    }
+  }
+  std::map<std::pair<std::string, int>, std::string> writers;
+  for (const auto& [key, instance] : instances_) {
+    for (const ParamSpec& spec : instance->node->spec->params) {
+      if (spec.type != ParamType::kOutputFile) continue;
+      const std::string path = instance->params[spec.name].get<std::string>();
+      const Where where = graph_.where(*instance->node, spec.name);
+      if (is_protected_input(path)) {
+        throw GraphError(where.prefix() + "would overwrite the input file " + path + "; inputs are never touched");
+      }
+      if (const std::string problem = output_problem(path); !problem.empty()) {
+        throw GraphError(where.prefix() + "refusing to write " + path + ": " + problem);
+      }
+      auto [it, added] = writers.emplace(std::make_pair(path, instance->frame), instance->node->name);
+      if (!added && it->second != instance->node->name) {
+        throw GraphError(where.prefix() + "node '" + it->second + "' writes " + path + " too");
+      }
+    }
+  }
+}
+
+Evaluator::Instance& Evaluator::instantiate(const GraphNode& root, int frame) {
+  auto placeholder = [&](const GraphNode& node) -> Instance& {
+    auto& slot = instances_[{node.name, frame}];
+    if (!slot) {
+      if (instances_.size() > kMaxInstances) {
+        throw GraphError(graph_.display_path + ": " + std::to_string(graph_.nodes.size()) + " nodes over " +
+                         std::to_string(frames_.size()) + " frames make more than " + std::to_string(kMaxInstances) +
+                         " node instances; cook fewer frames at a time (--frames)");
+      }
+      slot = std::make_unique<Instance>();
+      slot->node = &node;
+      slot->frame = frame;
+    }
+    return *slot;
+  };
+  Instance& top = placeholder(root);
+  std::vector<Instance*> stack = {&top};
+  while (!stack.empty()) {
+    Instance& instance = *stack.back();
+    stack.pop_back();
+    if (instance.resolved) continue;
+    resolve(instance);
+    const GraphNode& node = *instance.node;
+    std::vector<std::size_t> selected;
+    if (node.spec->select_inputs) {
+      try {
+        selected = node.spec->select_inputs(instance.params, node.inputs.size());
+      } catch (const std::invalid_argument& e) {
+        throw GraphError(graph_.where(node).prefix() + e.what());
+      }
+    } else {
+      for (std::size_t i = 0; i < node.inputs.size(); ++i) selected.push_back(i);
+    }
+    for (std::size_t i : selected) {
+      Instance& input = placeholder(*graph_.find(node.inputs[i].upstream));
+      instance.inputs.push_back(&input);
+      if (!input.resolved) stack.push_back(&input);
+    }
+  }
+  return top;
+}
+
+void Evaluator::resolve(Instance& instance) {
+  const GraphNode& node = *instance.node;
+  instance.params = resolver_->resolve_node(node, instance.frame);
   if (node.spec->check_params) {
     try {
       node.spec->check_params(instance.params);
@@ -126,42 +179,65 @@ Evaluator::Instance& Evaluator::instantiate(const GraphNode& node, int frame) {
       throw GraphError(graph_.where(node, e.param).prefix() + e.what());
     }
   }
-
-  std::vector<std::size_t> selected;
-  if (node.spec->select_inputs) {
-    try {
-      selected = node.spec->select_inputs(instance.params, node.inputs.size());
-    } catch (const std::invalid_argument& e) {
-      throw GraphError(graph_.where(node).prefix() + e.what());
-    }
-  } else {
-    for (std::size_t i = 0; i < node.inputs.size(); ++i) selected.push_back(i);
-  }
-  for (std::size_t i : selected) {
-    instance.inputs.push_back(&instantiate(*graph_.find(node.inputs[i].upstream), frame));
-  }
-  return instance;
+  instance.resolved = true;
 }
 
-const Hash128& Evaluator::hash(Instance& instance) {
-  if (instance.hashed) return instance.hash;
+Hash128 Evaluator::hash_one(const Instance& instance) const {
+  // The key holds everything that can change the result, and nothing else: the type and its
+  // revision, the resolved parameters (input files by extension and content, not by path), the
+  // inputs' keys, and the context the type declares it reads.
   const NodeSpec& spec = *instance.node->spec;
   Hasher hasher;
-  hasher.add(std::string_view("scatree-node/1")).add(spec.type).add(static_cast<std::uint64_t>(spec.version));
-  hasher.add(instance.params.dump());
+  hasher.add(std::string_view("scatree-node/2")).add(spec.type).add(static_cast<std::uint64_t>(spec.version));
+  json params = instance.params;
   for (const ParamSpec& param : spec.params) {
     if (param.type != ParamType::kInputFile) continue;
     const std::string path = instance.params[param.name].get<std::string>();
+    std::string extension = fs::path(path).extension().string();
+    std::transform(extension.begin(), extension.end(), extension.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    params[param.name] = extension;
     try {
       hasher.add(hash_file(path));
     } catch (const Error& e) {
       throw RuntimeError(graph_.where(*instance.node, param.name).prefix() + e.what());
     }
   }
-  for (Instance* input : instance.inputs) hasher.add(hash(*input));
-  instance.hash = hasher.digest();
-  instance.hashed = true;
-  return instance.hash;
+  hasher.add(params.dump());
+  const unsigned uses = spec.context_uses;
+  hasher.add(static_cast<std::uint64_t>(uses));
+  if (uses & kUsesName) hasher.add(instance.node->name);
+  if (uses & kUsesFrame) hasher.add(static_cast<std::uint64_t>(static_cast<std::int64_t>(instance.frame)));
+  if (uses & kUsesFrameRange) {
+    hasher.add(static_cast<std::uint64_t>(static_cast<std::int64_t>(shared_.frame_start)));
+    hasher.add(static_cast<std::uint64_t>(static_cast<std::int64_t>(shared_.frame_end)));
+  }
+  if (uses & kUsesGraphHash) hasher.add(shared_.graph_hash);
+  for (const Instance* input : instance.inputs) hasher.add(input->hash);
+  return hasher.digest();
+}
+
+const Hash128& Evaluator::hash(Instance& root) {
+  std::vector<Instance*> stack = {&root};
+  while (!stack.empty()) {
+    Instance* instance = stack.back();
+    if (instance->hashed) {
+      stack.pop_back();
+      continue;
+    }
+    bool ready = true;
+    for (Instance* input : instance->inputs) {
+      if (!input->hashed) {
+        stack.push_back(input);
+        ready = false;
+      }
+    }
+    if (!ready) continue;
+    instance->hash = hash_one(*instance);
+    instance->hashed = true;
+    stack.pop_back();
+  }
+  return root.hash;
 }
 
 Hash128 Evaluator::hash_of(const std::string& node, int frame) {
@@ -175,34 +251,32 @@ DataPtr Evaluator::result_of(const std::string& node, int frame) const {
   return result == results_.end() ? nullptr : result->second;
 }
 
-DataPtr Evaluator::cook(Instance& instance) {
-  const Hash128& key = hash(instance);
-  if (auto found = results_.find(key); found != results_.end()) return found->second;
+namespace {
+json report_entry(const GraphNode& node, int frame, double seconds, const char* cache, const DataPtr& data) {
+  return {{"name", node.name}, {"type", node.type}, {"frame", frame}, {"seconds", seconds}, {"cache", cache},
+          {"output", data->summary()}};
+}
+}  // namespace
 
+bool Evaluator::load_cached(Instance& instance) {
+  const GraphNode& node = *instance.node;
+  const NodeSpec& spec = *node.spec;
+  if (!cache_ || !spec.disk_cache || spec.is_output()) return false;
+  DataPtr data = cache_->load(instance.hash, node.output);
+  if (!data) return false;
+  entries_.push_back(report_entry(node, instance.frame, 0.0, "hit", data));
+  log_info("cache hit " + node.name + " (" + node.type + ") frame " + std::to_string(instance.frame));
+  results_[instance.hash] = data;
+  return true;
+}
+
+void Evaluator::cook_one(Instance& instance) {
+  throw_if_interrupted();
   const GraphNode& node = *instance.node;
   const NodeSpec& spec = *node.spec;
   const bool cacheable = cache_ && spec.disk_cache && !spec.is_output();
-  auto record = [&](double seconds, const char* cache, const DataPtr& data) {
-    entries_.push_back({{"name", node.name},
-                        {"type", node.type},
-                        {"frame", instance.frame},
-                        {"seconds", seconds},
-                        {"cache", cache},
-                        {"output", data->summary()}});
-  };
-
-  if (cacheable) {
-    if (DataPtr data = cache_->load(key, node.output)) {
-      record(0.0, "hit", data);
-      log_info("cache hit " + node.name + " (" + node.type + ") frame " + std::to_string(instance.frame));
-      results_[key] = data;
-      return data;
-    }
-  }
-
   std::vector<DataPtr> inputs;
-  for (Instance* input : instance.inputs) inputs.push_back(cook(*input));
-  throw_if_interrupted();
+  for (Instance* input : instance.inputs) inputs.push_back(results_.at(input->hash));
 
   const Where where = graph_.where(node);
   CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where, options_.limits);
@@ -225,14 +299,54 @@ DataPtr Evaluator::cook(Instance& instance) {
     throw RuntimeError(where.prefix() + e.what());
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  record(seconds, cacheable ? "miss" : "off", data);
+  entries_.push_back(report_entry(node, instance.frame, seconds, cacheable ? "miss" : "off", data));
   char line[64];
   std::snprintf(line, sizeof(line), " in %.3f s", seconds);
   log_info("cooked " + node.name + " (" + node.type + ") frame " + std::to_string(instance.frame) + line);
 
-  if (cacheable) cache_->store(key, *data);
-  results_[key] = data;
-  return data;
+  if (cacheable) {
+    std::string problem;
+    if (!cache_->store(instance.hash, *data, &problem) && !cache_store_warned_) {
+      // A cache that cannot store costs a later run a cook; it never fails this one.
+      cache_store_warned_ = true;
+      log_warning("cache " + cache_->folder().string() + ": cannot store node '" + node.name + "' (" + node.type +
+                  "): " + problem + "; going on without storing (further failures are not reported)");
+    }
+  }
+  results_[instance.hash] = data;
+}
+
+DataPtr Evaluator::cook(Instance& root) {
+  // Depth-first with an explicit stack: a node is looked up in the caches before its inputs are
+  // visited, so a cache hit cooks nothing upstream of it.
+  struct Step {
+    Instance* instance;
+    bool expanded;
+  };
+  hash(root);
+  std::vector<Step> stack = {{&root, false}};
+  while (!stack.empty()) {
+    Step& step = stack.back();
+    Instance& instance = *step.instance;
+    if (results_.count(instance.hash)) {
+      stack.pop_back();
+      continue;
+    }
+    if (!step.expanded) {
+      if (load_cached(instance)) {
+        stack.pop_back();
+        continue;
+      }
+      step.expanded = true;
+      for (auto input = instance.inputs.rbegin(); input != instance.inputs.rend(); ++input) {
+        if (!results_.count((*input)->hash)) stack.push_back({*input, false});
+      }
+      continue;
+    }
+    stack.pop_back();
+    cook_one(instance);
+  }
+  return results_.at(root.hash);
 }
 
 void Evaluator::run_deferred() {

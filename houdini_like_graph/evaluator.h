@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/hash.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/data.h"
@@ -21,6 +22,7 @@
 namespace scatree::graph {
 
 class DiskCache;
+class ParamResolver;
 
 // What a run does after cooking, so a farm can split one graph into steps (`scatree farm`).
 enum class Stage {
@@ -62,9 +64,18 @@ class Evaluator {
 
  private:
   struct Instance;
+  // Creates the instance of `node` at `frame` and everything upstream of it that it selects,
+  // iteratively (a graph may be any size).
   Instance& instantiate(const GraphNode& node, int frame);
+  void resolve(Instance& instance);
+  // The content key; computes the keys upstream first, iteratively.
   const Hash128& hash(Instance& instance);
+  Hash128 hash_one(const Instance& instance) const;
+  // Cooks `instance` and whatever upstream the caches do not already hold, iteratively.
   DataPtr cook(Instance& instance);
+  bool load_cached(Instance& instance);
+  void cook_one(Instance& instance);
+  void check_outputs();
 
   const Graph& graph_;
   RunOptions options_;
@@ -75,7 +86,10 @@ class Evaluator {
   std::map<std::pair<std::string, int>, std::unique_ptr<Instance>> instances_;
   std::map<Hash128, DataPtr> results_;
   std::map<Hash128, std::size_t> last_use_;  // index into frames_ of the last frame needing it
+  ProtectedInputs inputs_;  // the graph file and every input file, while this run lives
+  std::unique_ptr<ParamResolver> resolver_;
   std::unique_ptr<DiskCache> cache_;
+  bool cache_store_warned_ = false;
   nlohmann::json entries_ = nlohmann::json::array();
   bool planned_ = false;
 };

@@ -1,13 +1,16 @@
 #include "houdini_like_graph/graph.h"
 
-#include <algorithm>
-#include <fstream>
-#include <functional>
-#include <iterator>
-#include <regex>
-#include <set>
-#include <sstream>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <iterator>
+#include <set>
+
+#include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
 
 namespace fs = std::filesystem;
@@ -81,6 +84,7 @@ class LineRecordingSax : public nlohmann::detail::json_sax_dom_parser<json> {
 
   bool start_object(std::size_t n) {
     element();
+    check_depth();
     frames_.push_back({true, pending_path(), 0, {}, {}});
     return Base::start_object(n);
   }
@@ -90,6 +94,7 @@ class LineRecordingSax : public nlohmann::detail::json_sax_dom_parser<json> {
   }
   bool start_array(std::size_t n) {
     element();
+    check_depth();
     frames_.push_back({false, pending_path(), 0, {}, {}});
     return Base::start_array(n);
   }
@@ -117,6 +122,13 @@ class LineRecordingSax : public nlohmann::detail::json_sax_dom_parser<json> {
     std::string current_key;
     std::set<std::string> keys;
   };
+
+  void check_depth() {
+    if (frames_.size() >= static_cast<std::size_t>(kMaxJsonDepth)) {
+      throw GraphError(display_ + ":" + std::to_string(current_line()) + ": malformed JSON: nested more than " +
+                       std::to_string(kMaxJsonDepth) + " levels deep");
+    }
+  }
 
   // The pointer of the value about to start, recorded for array elements.
   void element() {
@@ -166,15 +178,52 @@ json parse_json_with_lines(const std::string& text, const std::string& display,
     const auto colon = message.find(": ", message.find("parse error"));
     if (colon != std::string::npos) message = message.substr(colon + 2);
     throw GraphError(display + ":" + std::to_string(line) + ": malformed JSON: " + message);
+  } catch (const json::exception& e) {
+    // A number too large for a double ("1e400") and the like: the lexer has just read it.
+    const std::size_t byte = cursor.position ? static_cast<std::size_t>(cursor.position - text.data()) : 0;
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(std::min(byte, text.size())), '\n'));
+    std::string message = e.what();
+    if (const auto close = message.find("] "); close != std::string::npos) message = message.substr(close + 2);
+    throw GraphError(display + ":" + std::to_string(line) + ": malformed JSON: " + message);
   }
   return root;
 }
 
 // ---------------------------------------------------------------------------------------------
 
-const std::regex kNamePattern("[A-Za-z_][A-Za-z0-9_]*");
+bool valid_name(const std::string& name) { return is_valid_name(name); }
 
-bool valid_name(const std::string& name) { return std::regex_match(name, kNamePattern); }
+const std::set<std::string> kBuiltinVars = {"F", "FSTART", "FEND", "HIP", "OS"};
+bool is_builtin_var(const std::string& name) { return kBuiltinVars.count(name) || is_frame_padding(name, nullptr); }
+
+// Reads a graph file: a regular file (not a FIFO or a device) of at most kMaxGraphFileBytes.
+std::string read_graph_file(const fs::path& path) {
+  const std::string display = path.string();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw GraphError(display + ": cannot read the graph file: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat info {};
+  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    throw GraphError(display + ": cannot read the graph file: not a regular file");
+  }
+  if (static_cast<std::uint64_t>(info.st_size) > kMaxGraphFileBytes) {
+    throw GraphError(display + ": the graph file is " + std::to_string(info.st_size) + " bytes; at most " +
+                     std::to_string(kMaxGraphFileBytes) + " are read");
+  }
+  std::string text(static_cast<std::size_t>(info.st_size), '\0');
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  text.resize(done);
+  return text;
+}
 
 const char* json_type_text(const json& value) {
   switch (value.type()) {
@@ -276,16 +325,17 @@ Where Graph::where(const GraphNode& node, const std::string& param) const {
 }
 
 Graph parse_graph_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw GraphError(path.string() + ": cannot read the graph file: no such file or not readable");
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = read_graph_file(path);
   std::error_code ec;
   fs::path folder = fs::absolute(path, ec).parent_path().lexically_normal();
-  return parse_graph_text(text.str(), path.string(), folder);
+  return parse_graph_text(text, path.string(), folder);
 }
 
 Graph parse_graph_text(const std::string& text, const std::string& display, const fs::path& folder) {
+  if (text.size() > kMaxGraphFileBytes) {
+    throw GraphError(display + ": the graph is " + std::to_string(text.size()) + " bytes; at most " +
+                     std::to_string(kMaxGraphFileBytes) + " are read");
+  }
   std::map<std::string, int> lines;
   const json root = parse_json_with_lines(text, display, lines);
   const Locator at(display, lines);
@@ -314,11 +364,13 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
   if (root.contains("vars")) {
     const json& vars = root["vars"];
     if (!vars.is_object()) at.fail("/vars", std::string("vars: expected an object, got ") + json_type_text(vars));
-    static const std::set<std::string> kBuiltins = {"F", "FSTART", "FEND", "HIP", "OS"};
     for (auto it = vars.begin(); it != vars.end(); ++it) {
       const std::string p = "/vars/" + escape_pointer_token(it.key());
-      if (!valid_name(it.key())) at.fail(p, "vars: '" + it.key() + "' is not a valid variable name (letters, digits, _)");
-      if (kBuiltins.count(it.key()) || std::regex_match(it.key(), std::regex("F[0-9]+"))) {
+      if (!valid_name(it.key())) {
+        at.fail(p, "vars: '" + shortened(it.key()) + "' is not a valid variable name (letters, digits and _, at most " +
+                       std::to_string(kMaxNameLength) + " bytes)");
+      }
+      if (is_builtin_var(it.key())) {
         at.fail(p, "vars: $" + it.key() + " is built in and cannot be set");
       }
       if (!it.value().is_number() && !it.value().is_string()) {
@@ -331,7 +383,9 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
 
   if (root.contains("frames")) {
     const json& frames = root["frames"];
-    auto is_int = [](const json& v) { return v.is_number_integer(); };
+    auto is_int = [](const json& v) {
+      return v.is_number_integer() && v.get<long long>() >= -1000000000LL && v.get<long long>() <= 1000000000LL;
+    };
     if (is_int(frames)) {
       graph.frame_start = graph.frame_end = frames.get<int>();
     } else if (frames.is_array() && frames.size() == 2 && is_int(frames[0]) && is_int(frames[1])) {
@@ -339,6 +393,9 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
       graph.frame_end = frames[1].get<int>();
       if (graph.frame_end < graph.frame_start) {
         at.fail("/frames", "frames: expected [start, end] with end >= start, got " + frames.dump());
+      }
+      if (static_cast<long long>(graph.frame_end) - graph.frame_start >= kMaxFrames) {
+        at.fail("/frames", "frames: " + frames.dump() + " is more than " + std::to_string(kMaxFrames) + " frames");
       }
     } else {
       at.fail("/frames", "frames: expected a frame number or [start, end], got " + frames.dump());
@@ -361,7 +418,10 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
   for (const std::string& name : names) {
     const std::string p = "/nodes/" + escape_pointer_token(name);
     const json& record = nodes[name];
-    if (!valid_name(name)) at.fail(p, "'" + name + "' is not a valid node name (letters, digits and _, not starting with a digit)");
+    if (!valid_name(name)) {
+      at.fail(p, "'" + shortened(name) + "' is not a valid node name (letters, digits and _, not starting with a digit, at most " +
+                     std::to_string(kMaxNameLength) + " bytes)");
+    }
     if (!record.is_object()) at.fail(p, "node '" + name + "': expected an object with \"type\", got " + json_type_text(record));
     static const std::vector<std::string> kNodeKeys = {"type", "inputs", "params", "doc"};
     for (auto it = record.begin(); it != record.end(); ++it) {
@@ -423,7 +483,7 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
 }
 
 void apply_set(Graph& graph, const std::string& assignment) {
-  const std::string where = "command line (--set " + assignment + ")";
+  const std::string where = "command line (--set " + shortened(assignment) + ")";
   const auto equals = assignment.find('=');
   const auto dot = assignment.find('.');
   if (equals == std::string::npos || dot == std::string::npos || dot > equals) {
@@ -434,7 +494,7 @@ void apply_set(Graph& graph, const std::string& assignment) {
   const std::string text = assignment.substr(equals + 1);
   GraphNode* node = graph.find(node_name);
   if (!node) {
-    throw GraphError(where + ": no node named '" + node_name + "'" + did_you_mean(node_name, graph.node_names()));
+    throw GraphError(where + ": no node named '" + shortened(node_name) + "'" + did_you_mean(node_name, graph.node_names()));
   }
   json value = json::parse(text, nullptr, false);
   if (value.is_discarded()) value = text;
@@ -446,10 +506,10 @@ void apply_var(Graph& graph, const std::string& assignment) {
   const auto equals = assignment.find('=');
   const std::string name = equals == std::string::npos ? assignment : assignment.substr(0, equals);
   if (equals == std::string::npos || !valid_name(name)) {
-    throw GraphError("command line (--var " + assignment + "): expected --var NAME=value");
+    throw GraphError("command line (--var " + shortened(assignment) + "): expected --var NAME=value, NAME of letters, digits and _, at most " +
+                     std::to_string(kMaxNameLength) + " bytes");
   }
-  static const std::set<std::string> kBuiltins = {"F", "FSTART", "FEND", "HIP", "OS"};
-  if (kBuiltins.count(name)) throw GraphError("command line (--var " + assignment + "): $" + name + " is built in and cannot be set");
+  if (is_builtin_var(name)) throw GraphError("command line (--var " + shortened(assignment) + "): $" + name + " is built in and cannot be set");
   const std::string text = assignment.substr(equals + 1);
   json value = json::parse(text, nullptr, false);
   graph.vars[name] = (!value.is_discarded() && value.is_number()) ? value : json(text);
@@ -524,29 +584,46 @@ void check_graph(Graph& graph) {
     node.inputs = std::move(resolved);
   }
 
-  // Cycles, found by depth-first search; the message shows the loop.
+  // Cycles, found by an iterative depth-first search (a graph may be any size); the message
+  // shows the loop.
   enum class Mark { kNone, kActive, kDone };
-  std::map<std::string, Mark> marks;
-  std::vector<std::string> stack;
-  std::function<void(const GraphNode&)> visit = [&](const GraphNode& node) {
-    marks[node.name] = Mark::kActive;
-    stack.push_back(node.name);
-    for (const Connection& connection : node.inputs) {
-      const GraphNode& upstream = *graph.find(connection.upstream);
-      if (marks[upstream.name] == Mark::kActive) {
-        std::string loop;
-        auto start = std::find(stack.begin(), stack.end(), upstream.name);
-        for (auto it = start; it != stack.end(); ++it) loop += *it + " <- ";
-        loop += upstream.name;
-        throw GraphError(graph.where(upstream).prefix() + "cycle: " + loop + " (each node takes the next as input)");
-      }
-      if (marks[upstream.name] == Mark::kNone) visit(upstream);
-    }
-    stack.pop_back();
-    marks[node.name] = Mark::kDone;
+  std::vector<Mark> marks(graph.nodes.size(), Mark::kNone);
+  struct Step {
+    std::size_t node;
+    std::size_t next_input;
   };
-  for (const GraphNode& node : graph.nodes) {
-    if (marks[node.name] == Mark::kNone) visit(node);
+  for (std::size_t start = 0; start < graph.nodes.size(); ++start) {
+    if (marks[start] != Mark::kNone) continue;
+    std::vector<Step> stack = {{start, 0}};
+    marks[start] = Mark::kActive;
+    while (!stack.empty()) {
+      Step& step = stack.back();
+      const GraphNode& node = graph.nodes[step.node];
+      if (step.next_input == node.inputs.size()) {
+        marks[step.node] = Mark::kDone;
+        stack.pop_back();
+        continue;
+      }
+      const std::size_t upstream = graph.index.at(node.inputs[step.next_input++].upstream);
+      if (marks[upstream] == Mark::kActive) {
+        std::string loop;
+        auto first = std::find_if(stack.begin(), stack.end(), [&](const Step& s) { return s.node == upstream; });
+        std::size_t shown = 0;
+        for (auto it = first; it != stack.end(); ++it, ++shown) {
+          if (shown == 20) {
+            loop += "... <- ";
+            break;
+          }
+          loop += graph.nodes[it->node].name + " <- ";
+        }
+        loop += graph.nodes[upstream].name;
+        throw GraphError(graph.where(graph.nodes[upstream]).prefix() + "cycle: " + loop + " (each node takes the next as input)");
+      }
+      if (marks[upstream] == Mark::kNone) {
+        marks[upstream] = Mark::kActive;
+        stack.push_back({upstream, 0});
+      }
+    }
   }
 
   // Output kinds, in dependency order, and the kinds arriving at every port.
@@ -581,17 +658,31 @@ void check_graph(Graph& graph) {
 }
 
 std::vector<std::string> topological_order(const Graph& graph) {
+  // Post-order of an iterative depth-first search from each node in file order.
   std::vector<std::string> order;
-  std::set<std::string> done;
-  std::function<void(const GraphNode&)> visit = [&](const GraphNode& node) {
-    if (done.count(node.name)) return;
-    done.insert(node.name);
-    for (const Connection& connection : node.inputs) {
-      if (const GraphNode* upstream = graph.find(connection.upstream)) visit(*upstream);
-    }
-    order.push_back(node.name);
+  std::vector<bool> done(graph.nodes.size(), false);
+  struct Step {
+    std::size_t node;
+    std::size_t next_input;
   };
-  for (const GraphNode& node : graph.nodes) visit(node);
+  for (std::size_t start = 0; start < graph.nodes.size(); ++start) {
+    if (done[start]) continue;
+    done[start] = true;
+    std::vector<Step> stack = {{start, 0}};
+    while (!stack.empty()) {
+      Step& step = stack.back();
+      const GraphNode& node = graph.nodes[step.node];
+      if (step.next_input == node.inputs.size()) {
+        order.push_back(node.name);
+        stack.pop_back();
+        continue;
+      }
+      auto upstream = graph.index.find(node.inputs[step.next_input++].upstream);
+      if (upstream == graph.index.end() || done[upstream->second]) continue;
+      done[upstream->second] = true;
+      stack.push_back({upstream->second, 0});
+    }
+  }
   return order;
 }
 

@@ -79,6 +79,16 @@ struct InputSpec {
 
 using CookFunction = std::function<DataPtr(CookContext&)>;
 
+// What a cook may read besides its parameters and inputs. Each use a node type declares goes into
+// its content key, and CookContext refuses the ones it did not declare, so a key can never miss
+// something that changes the result.
+enum ContextUse : unsigned {
+  kUsesName = 1u << 0,        // the node's name (it seeds random streams)
+  kUsesFrame = 1u << 1,       // the frame being cooked, beyond what its parameters say
+  kUsesFrameRange = 1u << 2,  // the graph's frame range ($FSTART, $FEND)
+  kUsesGraphHash = 1u << 3,   // the graph file's content hash (written into file headers)
+};
+
 // Thrown by a node's parameter check for a combination of values no single range expresses.
 struct ParamProblem : std::invalid_argument {
   ParamProblem(std::string param_name, const std::string& message)
@@ -99,6 +109,7 @@ struct NodeSpec {
   int output_like_input = -1;  // >= 0: the output has the kind of this input
   std::vector<ParamSpec> params;
   int version = 1;          // bump when the cook changes its result: old cache entries miss
+  unsigned context_uses = 0;  // ContextUse bits
   bool disk_cache = true;   // false for pass-through nodes whose result is already cached upstream
   CookFunction cook;
   SelectInputs select_inputs;
@@ -115,6 +126,7 @@ struct NodeSpec {
   NodeSpec& param(ParamSpec spec) { params.push_back(std::move(spec)); return *this; }
   NodeSpec& cooks(CookFunction function) { cook = std::move(function); return *this; }
   NodeSpec& revision(int number) { version = number; return *this; }
+  NodeSpec& uses(unsigned bits) { context_uses |= bits; return *this; }
 
   // Output nodes (rop_*) write files; they are what `scatree run` cooks by default.
   bool is_output() const { return type.rfind("rop_", 0) == 0; }

@@ -9,6 +9,7 @@
 
 #include "core/hash.h"
 #include "core/text.h"
+#include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
 
 namespace fs = std::filesystem;
@@ -16,8 +17,6 @@ using nlohmann::json;
 
 namespace scatree::graph {
 namespace {
-
-const std::regex kFramePadding("F([0-9]+)");
 
 bool is_name_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
 bool is_name_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
@@ -31,7 +30,7 @@ std::size_t read_reference(const std::string& text, std::size_t i, std::string& 
     const std::size_t close = text.find('}', j);
     if (close == std::string::npos) return i + 1;
     name = text.substr(j + 1, close - j - 1);
-    return close + 1;
+    return name.empty() ? i + 1 : close + 1;
   }
   if (j < text.size() && is_name_start(text[j])) {
     std::size_t k = j;
@@ -74,6 +73,22 @@ double channel_callback(void* context, const char* reference);
 ParamResolver::ParamResolver(const Graph& graph, int frame_start, int frame_end)
     : graph_(graph), frame_start_(frame_start), frame_end_(frame_end) {}
 
+void ParamResolver::enter(const Scope& scope, const std::string& what) {
+  if (depth_ >= kMaxReferenceDepth) {
+    throw GraphError(scope.where->prefix() + what + ": references nest more than " + std::to_string(kMaxReferenceDepth) +
+                     " deep (ch() and $VAR inside one another)");
+  }
+  ++depth_;
+}
+
+namespace {
+// Leaves a reference level however the resolution ends.
+struct DepthGuard {
+  int& depth;
+  ~DepthGuard() { --depth; }
+};
+}  // namespace
+
 json ParamResolver::resolve_node(const GraphNode& node, int frame) {
   json params = json::object();
   for (const ParamSpec& spec : node.spec->params) params[spec.name] = resolve_param(node, spec, frame);
@@ -89,25 +104,38 @@ json ParamResolver::variable(const std::string& name, const Scope& scope, bool i
   auto it = graph_.vars.find(name);
   if (it != graph_.vars.end()) {
     if (!it->is_string()) return *it;
+    const auto key = std::make_tuple(scope.node, name, scope.frame);
+    if (auto done = expanded_vars_.find(key); done != expanded_vars_.end()) {
+      if (empty_variable_.empty()) empty_variable_ = done->second.second;
+      return done->second.first;
+    }
     if (!expanding_vars_.insert(name).second) {
       throw GraphError(scope.where->prefix() + "variable $" + name + " refers to itself");
     }
-    const std::string value = expand_in(it->get<std::string>(), scope);
+    enter(scope, "variable $" + name);
+    DepthGuard guard{depth_};
+    const std::string outer_empty = empty_variable_;
+    empty_variable_.clear();
+    std::string value = expand_in(it->get<std::string>(), scope);
     expanding_vars_.erase(name);
+    expanded_vars_[key] = {value, empty_variable_};
+    if (!outer_empty.empty()) empty_variable_ = outer_empty;
     return value;
   }
-  std::smatch match;
-  if (std::regex_match(name, match, kFramePadding)) {
+  long long width = 0;
+  if (is_frame_padding(name, &width)) {
     if (in_expression) return scope.frame;
-    const int width = std::stoi(match[1].str());
+    if (width > 32) {
+      throw GraphError(scope.where->prefix() + "$" + shortened(name) + ": frame padding is at most 32 digits ($F4 pads to 4)");
+    }
     char text[64];
-    std::snprintf(text, sizeof(text), "%0*d", std::min(width, 32), scope.frame);
+    std::snprintf(text, sizeof(text), "%0*d", static_cast<int>(width), scope.frame);
     return std::string(text);
   }
   if (name == "OUT") return (graph_.folder / "out").string();
   std::vector<std::string> known = {"F", "FSTART", "FEND", "HIP", "OS", "OUT", "F4"};
   for (auto var = graph_.vars.begin(); var != graph_.vars.end(); ++var) known.push_back(var.key());
-  throw GraphError(scope.where->prefix() + "unknown variable $" + name + did_you_mean(name, known));
+  throw GraphError(scope.where->prefix() + "unknown variable $" + shortened(name) + did_you_mean(name, known));
 }
 
 std::string ParamResolver::expand(const std::string& text, const GraphNode& node, int frame,
@@ -130,11 +158,17 @@ std::string ParamResolver::expand_in(const std::string& text, const Scope& scope
     std::string name;
     const std::size_t next = read_reference(text, i, name);
     if (name.empty()) {
-      throw GraphError(scope.where->prefix() + "a '$' that starts no variable in \"" + text +
+      throw GraphError(scope.where->prefix() + "a '$' that starts no variable in \"" + shortened(text) +
                        "\" (write $$ for a dollar sign)");
     }
     const json value = variable(name, scope, false);
-    out += value.is_string() ? value.get<std::string>() : format_number(value.get<double>());
+    const std::string piece = value.is_string() ? value.get<std::string>() : format_number(value.get<double>());
+    if (piece.empty() && empty_variable_.empty()) empty_variable_ = name;
+    out += piece;
+    if (out.size() > kMaxExpandedText) {
+      throw GraphError(scope.where->prefix() + "\"" + shortened(text) + "\" expands to more than " +
+                       std::to_string(kMaxExpandedText) + " bytes");
+    }
     i = next;
   }
   return out;
@@ -158,7 +192,7 @@ double ParamResolver::evaluate_in(const std::string& expression, const Scope& sc
     std::string name;
     const std::size_t next = read_reference(expression, i, name);
     if (name.empty()) {
-      throw GraphError(scope.where->prefix() + "bad expression '" + expression + "': a '$' that starts no variable");
+      throw GraphError(scope.where->prefix() + "bad expression '" + shortened(expression) + "': a '$' that starts no variable");
     }
     auto found = std::find(names.begin(), names.end(), name);
     std::size_t index = static_cast<std::size_t>(found - names.begin());
@@ -263,8 +297,10 @@ double ParamResolver::channel(const std::string& reference, const Scope& scope) 
   }
   const std::string key = node_name + "/" + param;
   if (!resolving_params_.insert(key).second) {
-    throw GraphError(scope.where->prefix() + "ch(\"" + reference + "\") depends on itself");
+    throw GraphError(scope.where->prefix() + "ch(\"" + shortened(reference) + "\") depends on itself");
   }
+  enter(scope, "ch(\"" + shortened(reference) + "\")");
+  DepthGuard guard{depth_};
   const json value = resolve_param(*node, *target, scope.frame);
   resolving_params_.erase(key);
   const json& chosen = components > 1 ? value[static_cast<std::size_t>(component)] : value;
@@ -286,6 +322,14 @@ double ParamResolver::scalar(const json& raw, const ParamSpec& spec, const Scope
 }
 
 json ParamResolver::resolve_param(const GraphNode& node, const ParamSpec& spec, int frame) {
+  const auto key = std::make_tuple(&node, spec.name, frame);
+  if (auto done = resolved_.find(key); done != resolved_.end()) return done->second;
+  json value = resolve_param_once(node, spec, frame);
+  resolved_.emplace(key, value);
+  return value;
+}
+
+json ParamResolver::resolve_param_once(const GraphNode& node, const ParamSpec& spec, int frame) {
   const Where where = graph_.where(node, spec.name);
   const Scope scope{&node, frame, &where};
   const json& raw = node.params.contains(spec.name) ? node.params[spec.name] : spec.default_value;
@@ -342,8 +386,22 @@ json ParamResolver::resolve_param(const GraphNode& node, const ParamSpec& spec, 
     case ParamType::kEnum:
     case ParamType::kInputFile:
     case ParamType::kOutputFile: {
-      if (!raw.is_string()) throw GraphError(where.prefix() + expected + ", got " + raw.dump());
+      if (!raw.is_string()) throw GraphError(where.prefix() + expected + ", got " + shortened(raw.dump()));
+      empty_variable_.clear();
       std::string value = expand_in(raw.get<std::string>(), scope);
+      const bool is_path = spec.type == ParamType::kInputFile || spec.type == ParamType::kOutputFile;
+      if (is_path && !empty_variable_.empty()) {
+        throw GraphError(where.prefix() + "$" + empty_variable_ + " is empty in the path \"" + shortened(raw.get<std::string>()) +
+                         "\"; a path is never written or read where an empty variable would put it");
+      }
+      if (is_path) {
+        for (char c : value) {
+          if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+            throw GraphError(where.prefix() + "the path \"" + shortened(raw.get<std::string>()) +
+                             "\" holds a control character (such as NUL); paths are plain text");
+          }
+        }
+      }
       if (spec.type == ParamType::kEnum &&
           std::find(spec.choices.begin(), spec.choices.end(), value) == spec.choices.end()) {
         throw GraphError(where.prefix() + expected + ", got '" + value + "'" + did_you_mean(value, spec.choices));

@@ -2,8 +2,10 @@
 // `$VARS` in strings, `{"expr": ...}` and numeric strings through muparser, `ch("node/param")`.
 #pragma once
 
+#include <map>
 #include <set>
 #include <string>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -18,7 +20,9 @@ class ParamResolver {
 
   // Every parameter of the node type (defaults filled in), typed: bools, integers, numbers,
   // lists of numbers, strings, absolute paths. Throws GraphError naming file, line, node, type,
-  // parameter and what was expected.
+  // parameter and what was expected. Each (node, parameter, frame) is resolved once and
+  // remembered, so ch() fans cost what their edges cost; references nest at most
+  // kMaxReferenceDepth deep and expand to at most kMaxExpandedText bytes.
   nlohmann::json resolve_node(const GraphNode& node, int frame);
   nlohmann::json resolve_param(const GraphNode& node, const ParamSpec& spec, int frame);
 
@@ -40,11 +44,19 @@ class ParamResolver {
   double channel(const std::string& reference, const Scope& scope);
   friend double channel_callback(void* context, const char* reference);
 
+  void enter(const Scope& scope, const std::string& what);
+  nlohmann::json resolve_param_once(const GraphNode& node, const ParamSpec& spec, int frame);
+
   const Graph& graph_;
   int frame_start_;
   int frame_end_;
+  int depth_ = 0;                          // nested ch() and $VAR references now being resolved
+  std::string empty_variable_;             // the first variable that expanded to "" (paths refuse it)
   std::set<std::string> expanding_vars_;   // cycle detection in vars
   std::set<std::string> resolving_params_; // cycle detection in ch()
+  std::map<std::tuple<const GraphNode*, std::string, int>, nlohmann::json> resolved_;
+  // A variable's expansion, and the first empty variable inside it.
+  std::map<std::tuple<const GraphNode*, std::string, int>, std::pair<std::string, std::string>> expanded_vars_;
 };
 
 }  // namespace scatree::graph

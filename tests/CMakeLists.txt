@@ -1,5 +1,9 @@
 include(GoogleTest)
 
+# The Python test packages (tools/setup installs them into build/venv; other build folders, such as
+# the sanitizer build, share that one).
+set(SCATREE_VENV "${CMAKE_BINARY_DIR}/venv" CACHE PATH "venv with the Python test packages")
+
 add_library(scatree_test_support STATIC support/support.cpp)
 target_include_directories(scatree_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(scatree_test_support PUBLIC GTest::gtest scatree_core nlohmann_json::nlohmann_json)
@@ -21,10 +25,10 @@ target_link_libraries(test_core PRIVATE scatree_core)
 scatree_test(test_io io/test_mesh.cpp)
 target_link_libraries(test_io PRIVATE scatree_io)
 
-scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_registry.cpp $<TARGET_OBJECTS:scatree_nodes>)
+scatree_test(test_graph graph/test_parse.cpp graph/test_evaluate.cpp graph/test_registry.cpp graph/test_cache_keys.cpp $<TARGET_OBJECTS:scatree_nodes>)
 target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 
-scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp cli/test_growth_graph.cpp)
+scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp cli/test_growth_graph.cpp cli/test_hardening.cpp)
 target_link_libraries(test_cli PRIVATE OpenVDB::openvdb)
 
 scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp)
@@ -47,7 +51,7 @@ target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_sca scatree_volum
 
 # Output files checked with Python libraries (installed into build/venv by tools/setup).
 add_test(NAME Usda.OpensInUsdAndMatchesTheObj
-         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_usda.py
+         COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_usda.py
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/usda_check)
 add_executable(bench_tubes bench/bench_tubes.cpp)
 target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_meshing scatree_volume OpenVDB::openvdb benchmark::benchmark)
@@ -63,16 +67,16 @@ set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 
 # The farm template, checked and run with Open Job Description's tools (openjd-cli, in build/venv).
 add_test(NAME Farm.TemplateChecksAndRunsThreeFramesFromTheCache
-         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_farm.py
+         COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_farm.py
                  $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/farm_check)
 
 # Every scene in scenes/ is a smoke test, run small (DETAIL 0.25, one frame) and checked for what it shows.
 foreach(scene spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral)
   add_test(NAME Scene.${scene}
-           COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
+           COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
                    $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scene_check ${scene})
 endforeach()
 
 add_test(NAME Random.BatchesReproduceAndRedrawStalledTrees
-         COMMAND ${CMAKE_BINARY_DIR}/venv/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_random.py
+         COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_random.py
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/random_check)

@@ -11,6 +11,12 @@ NodeSpec declare_merge() {
       .outputs_like_input(0)
       .cooks([](CookContext& c) -> DataPtr {
         if (c.input(0)->kind() == DataKind::kPoints) {
+          std::uint64_t total = 0;
+          for (std::size_t i = 0; i < c.input_count(); ++i) total += c.input_as<PointsData>(i).points().size();
+          if (total > c.limits().max_points) {
+            c.fail("the merged cloud would hold " + std::to_string(total) + " points, over the budget of " +
+                   std::to_string(c.limits().max_points) + " (--max-points)");
+          }
           io::PointCloud points;
           for (std::size_t i = 0; i < c.input_count(); ++i) points.append(c.input_as<PointsData>(i).points());
           return std::make_shared<PointsData>(std::move(points));

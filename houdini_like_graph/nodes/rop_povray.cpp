@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "core/hash.h"
+#include "core/interrupt.h"
 #include "core/log.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/nodes/orbit_params.h"
@@ -43,6 +44,7 @@ NodeSpec declare_rop_povray() {
   spec.input("mesh", {DataKind::kMesh}, "the bark: convert_vdb's mesh, with UVs for the bark pattern")
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node), coloured per vertex")
       .outputs(DataKind::kNone)
+      .uses(kUsesFrame | kUsesFrameRange | kUsesGraphHash)
       .param(param::output_file("path", "$OUT/$OS.$F4.exr", "the frame's EXR; relative to $HIP").with_extensions({".exr"}))
       .param(param::int2("resolution", {640, 360}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::choice("quality", "preview", {"preview", "final"}, "radiosity, light samples and antialiasing preset"))
@@ -117,26 +119,31 @@ NodeSpec declare_rop_povray() {
     const Where where = c.where();
     const bool keep = c.flag("keep_scene");
     c.defer("rendered " + exr.string(), [pov, exr, scene, header, where, keep] {
+      TemporaryFile scene_file(pov.string());  // removed however the render ends, unless kept
       try {
         render::write_frame_scene(pov, scene);
         render::run_povray(pov, exr, scene, header);
       } catch (const Interrupted&) {
         throw;
       } catch (const Error& e) {
-        std::error_code ec;
-        fs::remove(pov, ec);
         throw RuntimeError(where.prefix() + e.what());
       }
-      std::error_code ec;
-      if (!keep) fs::remove(pov, ec);
+      if (keep) scene_file.keep();
     });
     if (c.flag("contact_sheet")) {
       const fs::path sheet = folder / (stem + ".contact.png");
-      c.collect("contact " + sheet.string(), exr, [sheet](const std::vector<fs::path>& frames) {
+      c.collect("contact " + sheet.string(), exr, [sheet, where](const std::vector<fs::path>& frames) {
         if (frames.size() < 2) return;
-        std::vector<render::Image> images;
-        for (const auto& f : frames) images.push_back(render::read_exr(f));
-        render::write_png(sheet, render::contact_sheet(images, 0, std::min(320, images.front().width)));
+        try {
+          std::vector<render::Image> images;
+          for (const auto& f : frames) images.push_back(render::read_exr(f));
+          render::write_png(sheet, render::contact_sheet(images, 0, std::min(320, images.front().width)));
+        } catch (const Interrupted&) {
+          throw;
+        } catch (const Error& e) {
+          throw RuntimeError(where.prefix() + "contact sheet " + sheet.string() + ": " + e.what() +
+                             " (render the frames first: --stage render, or --stage all)");
+        }
         log_info("wrote " + sheet.string());
       });
     }

@@ -17,6 +17,7 @@ NodeSpec declare_rop_preview() {
   spec.input("skeleton", {DataKind::kSkeleton}, "a skeleton with radii (pipe_radii)")
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node)")
       .outputs(DataKind::kNone)
+      .uses(kUsesFrame | kUsesFrameRange | kUsesGraphHash)
       .param(param::output_file("path", "$OUT/$OS.$F4.png", "the image; relative to $HIP").with_extensions({".png", ".exr"}))
       .param(param::int2("resolution", {512, 512}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::integer("ao_samples", 4, "ambient occlusion rays per pixel").at_least(0).at_most(256));

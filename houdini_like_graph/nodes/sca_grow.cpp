@@ -39,6 +39,7 @@ NodeSpec declare_sca_grow() {
       .optional_input("roots", {DataKind::kPoints}, "one tree grows from each point; default: the `root` parameter")
       .optional_input("obstacles", {DataKind::kLevelSet}, "a level set the tree never enters")
       .outputs(DataKind::kSkeleton)
+      .uses(kUsesName)
       .param(param::vec3("root", {0, 0, 0}, "where the tree starts when no roots are connected").at_least(-1e6).at_most(1e6).in("world units"))
       .param(param::number("segment_length", 0.05, "D, the length of every new segment").above(0).at_most(100).in("world units"))
       .param(param::vec2("segment_length_range", {0, 0}, "dynamic segment length: a new D in [min, max] every iteration; [0, 0] for off")
@@ -93,7 +94,11 @@ NodeSpec declare_sca_grow() {
     s.trunk_reach_kills = static_cast<int>(c.integer("trunk_reach_kills"));
     s.trunk_wobble = c.number("trunk_wobble");
     s.max_iterations = static_cast<int>(c.integer("max_iterations"));
-    s.max_nodes = c.integer("max_nodes");
+    // The node budget (--max-nodes) caps what max_nodes may ask; growth that reaches the budget
+    // before its own limit fails below rather than return a tree cut short without saying so.
+    const std::int64_t budget = static_cast<std::int64_t>(std::min<std::uint64_t>(c.limits().max_nodes, 1ULL << 62));
+    s.max_nodes = std::min<std::int64_t>(c.integer("max_nodes"), budget);
+    s.max_points = c.limits().max_points;
     s.max_children = static_cast<int>(c.integer("max_children"));
     s.clouds.enabled = c.flag("self_generate");
     s.clouds.max_clouds = static_cast<int>(c.integer("max_clouds"));
@@ -134,6 +139,11 @@ NodeSpec declare_sca_grow() {
                                                            std::to_string(live) + " live points, " + std::to_string(nodes) + " nodes");
     });
     progress.finish();
+    if (s.max_nodes == budget && c.integer("max_nodes") > budget && static_cast<std::int64_t>(tree.size()) >= budget) {
+      c.fail("the tree reached the node budget of " + std::to_string(budget) + " (--max-nodes) before its own limit of " +
+                 std::to_string(c.integer("max_nodes")) + "; raise --max-nodes, or lower max_nodes or the point count",
+             "max_nodes");
+    }
     if (report.out_of_reach) {
       log_warning("node '" + c.node() + "': no attraction point is within reach of a root, so nothing grew; "
                   "turn on trunk, move the root, or raise influence_radius");

@@ -12,6 +12,7 @@ NodeSpec declare_scatter() {
                 "carries this cloud's influence radius, kill distance, weight and leaf chance.");
   spec.input("volume", {DataKind::kLevelSet}, "where the points go")
       .outputs(DataKind::kPoints)
+      .uses(kUsesName)
       .param(param::choice("mode", "volume", {"volume", "surface"}, "inside the shape, or in a shell under its surface"))
       .param(param::integer("count", 5000, "exact number of points; 0 to use `density`").at_least(0).at_most(1e9))
       .param(param::number("density", 0.0, "points per unit cubed, used when `count` is 0").at_least(0).at_most(1e9)

@@ -21,7 +21,8 @@ NodeSpec declare_vdb_reshape() {
                                : op == "open"  ? volume::ReshapeOperation::kOpen
                                : op == "close" ? volume::ReshapeOperation::kClose
                                                : volume::ReshapeOperation::kOffset;
-        return level_set_data(volume::reshape(c.input_as<LevelSetData>(0).level_set(), operation, c.number("distance")));
+        return level_set_data(volume::reshape(c.input_as<LevelSetData>(0).level_set(), operation, c.number("distance"),
+                                              c.limits().max_voxels));
       });
   return spec;
 }

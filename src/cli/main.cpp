@@ -4,10 +4,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <cstdio>
 #include <iostream>
 #include <optional>
-#include <regex>
 
 #include "cli/farm.h"
 #include "cli/random_batch.h"
@@ -18,6 +18,7 @@
 #include "houdini_like_graph/catalogue.h"
 #include "houdini_like_graph/evaluator.h"
 #include "houdini_like_graph/graph.h"
+#include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
 #include "render/image.h"
 
@@ -46,21 +47,45 @@ graph::Graph load(const GraphOptions& options) {
   return g;
 }
 
+// "17" or "1-24" (negative frames allowed: "-5--1"); bounded, so no range can exhaust memory.
 std::vector<int> parse_frames(const std::optional<int>& frame, const std::string& range) {
   if (frame) return {*frame};
   if (range.empty()) return {};
-  std::smatch match;
-  if (std::regex_match(range, match, std::regex("-?[0-9]+"))) return {std::stoi(range)};
-  if (!std::regex_match(range, match, std::regex("(-?[0-9]+)-(-?[0-9]+)"))) {
-    throw GraphError("command line (--frames " + range + "): expected A-B, such as 1-24, or one frame");
+  const std::string where = "command line (--frames " + graph::shortened(range) + "): ";
+  auto number = [&](const char* begin, const char* end, long long& value) {
+    const auto [stop, error] = std::from_chars(begin, end, value);
+    if (error == std::errc::result_out_of_range || (error == std::errc() && (value < -1000000000LL || value > 1000000000LL))) {
+      throw GraphError(where + "frame numbers are at most 1000000000 in size");
+    }
+    return error == std::errc() ? stop : nullptr;
+  };
+  const char* begin = range.data();
+  const char* end = begin + range.size();
+  long long start = 0, last = 0;
+  const char* after = number(begin, end, start);
+  if (after == end) {
+    last = start;
+  } else if (!after || *after != '-' || number(after + 1, end, last) != end) {
+    throw GraphError(where + "expected A-B, such as 1-24, or one frame");
   }
-  const int start = std::stoi(match[1].str());
-  const int end = std::stoi(match[2].str());
-  if (end < start) throw GraphError("command line (--frames " + range + "): the end frame is before the start");
-  if (end - start > 1000000) throw GraphError("command line (--frames " + range + "): more than a million frames");
+  if (last < start) throw GraphError(where + "the end frame is before the start");
+  if (last - start >= graph::kMaxFrames) {
+    throw GraphError(where + "more than " + std::to_string(graph::kMaxFrames) + " frames in one run; split the range");
+  }
   std::vector<int> frames;
-  for (int f = start; f <= end; ++f) frames.push_back(f);
+  for (long long f = start; f <= last; ++f) frames.push_back(static_cast<int>(f));
   return frames;
+}
+
+// The report, a farm template or a contact sheet is never written over an input.
+void refuse_input(const fs::path& path, const std::string& option) {
+  if (is_protected_input(path)) {
+    throw GraphError("command line (" + option + " " + path.string() + "): " + path.string() +
+                     " is an input of this run; inputs are never touched");
+  }
+  if (const std::string problem = output_problem(path); !problem.empty()) {
+    throw GraphError("command line (" + option + "): refusing to write " + path.string() + ": " + problem);
+  }
 }
 
 }  // namespace
@@ -97,9 +122,12 @@ int main(int argc, char** argv) {
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
   graph::Limits limits;
+  const CLI::Range budget(std::uint64_t{1}, std::uint64_t{1'000'000'000'000'000ULL}, "a whole number from 1 to 1e15");
   run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, checked before allocating (default 2000000000, for 24 GB)")
-      ->check(CLI::PositiveNumber);
-  run->add_option("--max-points", limits.max_points, "point budget per cloud (default 100000000)")->check(CLI::PositiveNumber);
+      ->check(budget);
+  run->add_option("--max-points", limits.max_points, "point budget per cloud, after merging and spawning (default 100000000)")
+      ->check(budget);
+  run->add_option("--max-nodes", limits.max_nodes, "skeleton node budget per growth (default 50000000)")->check(budget);
   run->add_flag("--quiet,-q", quiet, "print nothing but errors");
 
   GraphOptions check_options;
@@ -200,6 +228,11 @@ int main(int argc, char** argv) {
 
     if (*random) {
       random_settings.out = fs::absolute(random_out).lexically_normal();
+      std::error_code ec;
+      if (fs::exists(random_settings.out, ec) && !fs::is_directory(random_settings.out, ec)) {
+        throw GraphError("command line (--out " + random_out + "): " + random_out + " is a file; expected a folder for the batch");
+      }
+      refuse_input(random_settings.out, "--out");
       if (random_resolution.size() == 2) random_settings.width = random_resolution[0], random_settings.height = random_resolution[1];
       random_settings.jobs = threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency());
       const int stalled = cli::run_random_batch(random_settings);
@@ -209,6 +242,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*contact) {
+      ProtectedInputs inputs;
+      for (const std::string& input : contact_inputs) inputs.add(input);
+      refuse_input(contact_out, "--out");
       std::vector<render::Image> images;
       for (const std::string& input : contact_inputs) {
         const fs::path path(input);
@@ -220,6 +256,11 @@ int main(int argc, char** argv) {
     }
     if (*farm) {
       const graph::Graph g = load(farm_options);  // checked now, so a broken graph never reaches a farm
+      graph::RunOptions every_node;
+      every_node.every_node = true;
+      graph::Evaluator planned(g, every_node);  // resolves every parameter, and registers the inputs
+      planned.plan();
+      refuse_input(farm_out, "--out");
       cli::FarmSettings settings;
       std::error_code ec;
       settings.scatree = fs::read_symlink("/proc/self/exe", ec);
@@ -227,6 +268,7 @@ int main(int argc, char** argv) {
       settings.graph = fs::absolute(farm_options.path).lexically_normal();
       settings.output = g.folder / "out";
       for (const std::string& v : farm_options.vars) {
+        if (v == "OUT=") throw GraphError("command line (--var OUT=): $OUT is empty; name the folder the farm writes into");
         if (v.rfind("OUT=", 0) == 0) {
           settings.output = fs::absolute(g.folder / v.substr(4)).lexically_normal();
         } else {
@@ -263,6 +305,7 @@ int main(int argc, char** argv) {
     if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
     evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
     evaluator->plan();
+    if (!report_path.empty()) refuse_input(report_path, "--report");
 
     const int parallelism = threads > 0 ? threads : tbb::info::default_concurrency();
     tbb::global_control control(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(parallelism));
@@ -280,7 +323,7 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const Error& e) {
     log_error(e.what());
-    if (evaluator && !report_path.empty() && e.kind() != ErrorKind::kGraph) {
+    if (evaluator && !report_path.empty() && e.kind() != ErrorKind::kGraph && output_problem(report_path).empty()) {
       try {
         const nlohmann::json report = {{"graph", fs::absolute(run_options.path).lexically_normal().string()},
                                        {"status", e.kind() == ErrorKind::kInterrupted ? "interrupted" : "failed"},
@@ -292,6 +335,9 @@ int main(int argc, char** argv) {
       }
     }
     return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    log_error("out of memory");
+    return 1;
   } catch (const std::exception& e) {
     log_error(std::string("internal error: ") + e.what());
     return 1;

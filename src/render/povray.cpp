@@ -281,20 +281,35 @@ void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, c
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  const std::string log_path = (folder / (stem + ".out")).string();
+  // Everything POV-Ray writes is temporary: a signal or an error removes it.
+  TemporaryFile rendered_file(rendered.string()), log_file(log.string()), out_file(log_path);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  const std::string log_path = (folder / (stem + ".out")).string();
   posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   // posix_spawn has no chdir before glibc 2.29's _np extension; Debian 12 has glibc 2.36.
   posix_spawn_file_actions_addchdir_np(&actions, folder.c_str());
+  // Its own process group, so a signal to scatree stops POV-Ray too (and nothing is orphaned).
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attributes, 0);
+  throw_if_interrupted();
   pid_t child = 0;
-  const int spawned = posix_spawn(&child, program.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawn(&child, program.c_str(), &actions, &attributes, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attributes);
   if (spawned != 0) throw RuntimeError("cannot start " + program.string() + ": " + std::strerror(spawned));
+  const int slot = register_child_group(child);
   int status = 0;
-  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  try {
+    status = wait_for_child(child);
+  } catch (...) {
+    unregister_child_group(slot);
+    throw;
   }
+  unregister_child_group(slot);
   auto tail = [&]() {
     std::deque<std::string> last;
     for (const fs::path& file : {log, fs::path(log_path)}) {
@@ -315,27 +330,15 @@ void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, c
   std::error_code ec;
   const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && fs::exists(rendered, ec);
   if (!ok) {
-    const std::string lines = tail();
-    fs::remove(rendered, ec);
-    fs::remove(log, ec);
-    fs::remove(log_path, ec);
     throw_if_interrupted();
     throw RuntimeError("POV-Ray failed on " + pov.string() +
                        (WIFEXITED(status) ? " (exit status " + std::to_string(WEXITSTATUS(status)) + ")" : " (killed by a signal)") +
-                       lines);
+                       tail());
   }
-  fs::remove(log, ec);
-  fs::remove(log_path, ec);
-  try {
-    ExrHeader own;
-    const Image image = read_exr(rendered, &own);
-    merge_exr_header(own, header);
-    write_exr(exr, image, own);
-  } catch (...) {
-    fs::remove(rendered, ec);
-    throw;
-  }
-  fs::remove(rendered, ec);
+  ExrHeader own;
+  const Image image = read_exr(rendered, &own);
+  merge_exr_header(own, header);
+  write_exr(exr, image, own);
 }
 
 }  // namespace scatree::render

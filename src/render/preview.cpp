@@ -114,6 +114,7 @@ Image render_preview(const skeleton::Skeleton& s, const io::Mesh* leaves, const 
     RTCIntersectContext context;
     for (int y = rows.begin(); y != rows.end(); ++y) {
       for (int x = 0; x < settings.width; ++x) {
+        if (interrupted()) return;  // a huge image stops within a pixel of Ctrl-C
         const double u = (2.0 * (x + 0.5) / settings.width - 1.0) * tx, v = (1.0 - 2.0 * (y + 0.5) / settings.height) * ty;
         const Vec3d dir = (forward + right * u + up * v).normalized();
         RTCRayHit hit{};
@@ -167,6 +168,7 @@ Image render_preview(const skeleton::Skeleton& s, const io::Mesh* leaves, const 
       }
     }
   });
+  throw_if_interrupted();
   return image;
 }
 

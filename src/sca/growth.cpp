@@ -607,6 +607,12 @@ class Engine {
   void spawn(int iteration, int index) {
     const std::int32_t tip = rules::choose_tip(tree_, index, s_.seed);
     const std::int32_t id = *std::max_element(cloud_.cloud.begin(), cloud_.cloud.end()) + 1;
+    const std::uint64_t most = static_cast<std::uint64_t>(std::max(s_.clouds.points_min, s_.clouds.points_max));
+    if (s_.max_points > 0 && cloud_.size() + most > s_.max_points) {
+      throw RuntimeError("self-generated cloud " + std::to_string(index + 1) + " could bring the attraction points to " +
+                         std::to_string(cloud_.size() + most) + ", over the budget of " + std::to_string(s_.max_points) +
+                         " (--max-points); lower max_clouds or cloud_points_range");
+    }
     const io::PointCloud extra = rules::spawn_cloud(s_, index, tree_, tip, first_cloud_, id);
     const std::size_t from = cloud_.size();
     cloud_.append(extra);

@@ -59,6 +59,7 @@ struct GrowthSettings {
   double trunk_wobble = 0.0;
   int max_iterations = 1000;
   std::int64_t max_nodes = 2'000'000;
+  std::uint64_t max_points = 0;  // budget on points, spawned clouds included; 0: none (RuntimeError past it)
   int max_children = 0;  // 0: unlimited
   CloudSpawnSettings clouds;
   LeafSettings leaves;

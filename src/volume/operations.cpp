@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/text.h"
 #include "volume/level_set_grid.h"
 
 namespace scatree::volume {
@@ -60,8 +61,16 @@ LevelSet smooth(const LevelSet& input, SmoothFilter filter, int width, int itera
   return wrap(grid);
 }
 
-LevelSet reshape(const LevelSet& input, ReshapeOperation operation, double distance) {
+LevelSet reshape(const LevelSet& input, ReshapeOperation operation, double distance, std::uint64_t max_voxels) {
   ensure_openvdb();
+  // Every operation passes through the surface moved out by |distance| (dilate, offset, open and
+  // close grow first or at all), so the budget is checked on the bounds grown by that much.
+  if (const Bounds b = input.bounds(); b.valid) {
+    const double grow = 2.0 * (std::fabs(distance) + input.half_width());
+    const double h = input.voxel_size();
+    check_voxel_budget((b.max.x - b.min.x + grow) / h, (b.max.y - b.min.y + grow) / h, (b.max.z - b.min.z + grow) / h,
+                       max_voxels, "reshaping by " + format_number(distance));
+  }
   auto grid = grid_of(input)->deepCopy();
   InterruptCheck check;
   openvdb::tools::LevelSetFilter<openvdb::FloatGrid, openvdb::FloatGrid, InterruptCheck> filterer(*grid, &check);

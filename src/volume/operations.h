@@ -22,7 +22,9 @@ enum class ReshapeOperation { kDilate, kErode, kOffset, kOpen, kClose };
 
 // Moves the surface by `distance` world units: dilate grows, erode shrinks, offset grows for a
 // positive and shrinks for a negative distance, open erodes then dilates, close the reverse.
-LevelSet reshape(const LevelSet& input, ReshapeOperation operation, double distance);
+// Refuses (RuntimeError) when the grown bounding box would exceed `max_voxels`.
+LevelSet reshape(const LevelSet& input, ReshapeOperation operation, double distance,
+                 std::uint64_t max_voxels = 2'000'000'000ULL);
 
 // Applies an affine transform (row vectors, p' = p * m). The result is resampled onto an
 // axis-aligned grid whose voxel size scales with the transform's mean scale, and rebuilt as a

@@ -193,7 +193,7 @@ std::vector<std::string> temporary_files(const fs::path& dir) {
   if (!fs::exists(dir)) return found;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (name.find(".tmp-") != std::string::npos) found.push_back(entry.path().string());
+    if (name.find(".scatree-tmp-") != std::string::npos) found.push_back(entry.path().string());
   }
   return found;
 }

@@ -48,7 +48,7 @@ SimpleMesh read_binary_ply(const std::filesystem::path& path);
 // STL holds triangle corners only: positions are per corner, three a face.
 SimpleMesh read_binary_stl(const std::filesystem::path& path);
 
-// Files in `dir` whose names contain ".tmp-" (scatree's temporary files).
+// Files in `dir` whose names contain ".scatree-tmp-" (scatree's temporary files).
 std::vector<std::string> temporary_files(const std::filesystem::path& dir);
 
 }  // namespace scatree::test
