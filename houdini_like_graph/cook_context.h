@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,10 @@ struct RunShared {
   int frame_start = 1, frame_end = 1;  // the graph's "frames", whatever --frame asks for
   std::string graph_hash;              // hex content hash of the graph file
   bool renders = true;                 // deferred jobs will run (not --stage cook or sheets)
+  bool force = false;                  // --force: render frames that are up to date too
+  // Resources the deferred work shares (a render include), by key; released, and their files
+  // removed, once the deferred work is done or the run ends.
+  std::map<std::string, std::shared_ptr<void>> held;
   std::vector<std::pair<std::string, std::function<void()>>> jobs;  // (label, job)
   struct Group {
     std::vector<std::filesystem::path> files;
@@ -82,6 +87,14 @@ class CookContext {
   const std::string& graph_hash() const;  // needs kUsesGraphHash
   // Whether this run carries out deferred work: a cook-only or sheets-only run drops it.
   bool renders() const { return shared_->renders; }
+  // Whether outputs that are up to date are made again (--force).
+  bool force() const { return shared_->force; }
+  // The shared resource `key`, made by `make` the first time it is asked for in a run.
+  std::shared_ptr<void> hold(const std::string& key, const std::function<std::shared_ptr<void>()>& make) {
+    auto& slot = shared_->held[key];
+    if (!slot) slot = make();
+    return slot;
+  }
   // Work to run once every frame has cooked, in parallel with other deferred work.
   void defer(std::string label, std::function<void()> job) { shared_->jobs.emplace_back(std::move(label), std::move(job)); }
   // Adds `file` to group `key`; after the deferred work, `finish` runs once with all of them.

@@ -37,6 +37,7 @@ struct Evaluator::Instance {
 Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), options_(std::move(options)) {
   shared_.frame_start = graph_.frame_start;
   shared_.renders = options_.stage == Stage::kAll || options_.stage == Stage::kRender;
+  shared_.force = options_.force;
   shared_.frame_end = graph_.frame_end;
   std::error_code ec;
   if (std::filesystem::is_regular_file(graph_.display_path, ec)) {
@@ -392,6 +393,7 @@ void Evaluator::run_deferred() {
     jobs.clear();
     if (failure) std::rethrow_exception(failure);
   }
+  shared_.held.clear();  // the renders' shared files go once every render is done
   for (auto& [key, group] : shared_.groups) {
     throw_if_interrupted();
     group.finish(group.files);

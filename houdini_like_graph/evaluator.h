@@ -38,6 +38,7 @@ struct RunOptions {
   std::optional<std::filesystem::path> cache_folder;
   bool every_node = false;            // plan every node, needed or not (`scatree check`)
   int jobs = 1;                       // deferred work (renders) run at once (--jobs)
+  bool force = false;                 // render frames that are up to date too (--force)
   Stage stage = Stage::kAll;
   Limits limits;
 };

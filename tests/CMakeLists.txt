@@ -58,7 +58,7 @@ target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_mesh
 target_include_directories(bench_tubes PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-scatree_test(test_render render/test_render.cpp)
+scatree_test(test_render render/test_render.cpp render/test_final_frames.cpp)
 target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)
 
 add_executable(bench_render bench/bench_render.cpp)

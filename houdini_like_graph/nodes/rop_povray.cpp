@@ -4,6 +4,7 @@
 
 #include "core/hash.h"
 #include "core/interrupt.h"
+#include "core/atomic_file.h"
 #include "core/log.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/nodes/orbit_params.h"
@@ -37,9 +38,12 @@ NodeSpec declare_rop_povray() {
                 "Renders the tree through POV-Ray 3.7 into half-float RGBA OpenEXR (+FE, alpha through +UA): the geometry in "
                 "one shared include (mesh2 with normals and UVs), a procedural bark, double-sided translucent leaves, a "
                 "ground disc that catches the shadow, a key area light without jitter and the sky through radiosity. The "
-                "camera orbits `degrees` over the graph's frame range, framed on the bounding sphere. Frames render after "
-                "cooking, --jobs at a time, one POV-Ray thread each (the same bytes on every run); each EXR gets "
-                "scatree:graph, scatree:seed, scatree:frame, scatree:camera and worldToCamera. A run of several frames "
+                "camera orbits `degrees` over the graph's frame range, fitted to the tree's bounding box (`framing`). "
+                "Frames render after cooking, --jobs at a time, one POV-Ray thread each (the same bytes on every run), "
+                "with POV-Ray's progress on the console; each EXR gets scatree:graph, scatree:seed, scatree:frame, "
+                "scatree:camera, worldToCamera and scatree:scene, the hash of everything that went into its pixels, so "
+                "a frame already rendered from the same scene is up to date and skipped (--force renders it anyway). "
+                "The shared include is removed after the renders unless keep_scene is set. A run of several frames "
                 "also writes <name>.contact.png beside them.");
   spec.input("mesh", {DataKind::kMesh}, "the bark: convert_vdb's mesh, with UVs for the bark pattern")
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node), coloured per vertex")
@@ -62,28 +66,35 @@ NodeSpec declare_rop_povray() {
       .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
                  .at_most(2147483647));
   orbit_params(spec);
+  spec.param(param::choice("framing", "auto", {"auto", "box", "sphere"},
+                           "auto: the camera fits the frame's bounding box (its corners within 92% of the frame); box: it fits "
+                           "box_min..box_max on every frame, for trees that change over a shot; sphere: the bounding "
+                           "sphere with a margin (the framing of earlier versions)"))
+      .param(param::vec3("box_min", {-1, 0, -1}, "framing box: lower corner").at_least(-1e6).at_most(1e6).in("world units"))
+      .param(param::vec3("box_max", {1, 2, 1}, "framing box: upper corner").at_least(-1e6).at_most(1e6).in("world units"));
+  spec.check_params = [](const nlohmann::json& p) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (p["framing"] == "box" && !(p["box_min"][axis].get<double>() < p["box_max"][axis].get<double>())) {
+        throw ParamProblem("box_max", "expected each component above box_min's");
+      }
+    }
+  };
   spec.cooks([](CookContext& c) -> DataPtr {
     render::find_povray();  // a missing POV-Ray fails now, not after every frame has cooked
-    io::Mesh bark = c.input_as<MeshData>(0).mesh();
+    const io::Mesh& bark = c.input_as<MeshData>(0).mesh();
     const io::Mesh* leaves = c.input_count() > 1 ? &c.input_as<MeshData>(1).mesh() : nullptr;
     const auto budget = static_cast<std::size_t>(c.integer("max_faces"));
     const fs::path exr = c.path("path");
     const fs::path folder = exr.parent_path();
-    fs::create_directories(folder);
     const std::string stem = shared_stem(exr);
     const std::string bark_style = c.text("bark");
     const double uv_tile = c.number("uv_tile");
 
     std::ostringstream key;
-    key << "include/3/" << bark_style << "/" << uv_tile << "/" << budget;  // bump when the include changes
+    key << "include/4/" << bark_style << "/" << uv_tile << "/" << budget;  // bump when the include changes
     Hash128 hash = mesh_hash(bark, key.str());
     if (leaves) hash = Hasher().add(hash).add(mesh_hash(*leaves, "leaves")).digest();
     const std::string include = stem + "." + hash.hex().substr(0, 16) + ".inc";
-    if (!fs::exists(folder / include)) {
-      if (budget > 0 && bark.triangles.size() > budget) bark = meshing::decimate(bark, budget);
-      if (bark.normals.empty()) io::compute_vertex_normals(bark);  // smooth shading, not facets
-      render::write_geometry_include(folder / include, bark, leaves, bark_style, uv_tile);
-    }
 
     render::FrameScene scene;
     scene.include_name = include;
@@ -91,18 +102,20 @@ NodeSpec declare_rop_povray() {
     scene.quality = c.text("quality");
     const auto resolution = c.vec2("resolution");
     scene.width = static_cast<int>(resolution[0]), scene.height = static_cast<int>(resolution[1]);
+    Vec3d lo, hi;
+    if (!render::bounding_box({&bark, leaves}, lo, hi)) c.fail("nothing to frame: the meshes are empty");
+    const std::string framing = c.text("framing");
+    if (framing == "box") lo = c.vec3("box_min"), hi = c.vec3("box_max");
     render::bounding_sphere({&bark, leaves}, scene.centre, scene.radius);
     const std::string ground = c.text("ground");
     scene.ground = ground != "none";
-    scene.ground_y = ground == "origin" ? 0.0 : 1e300;
-    if (ground == "lowest") {
-      for (const Vec3f& p : bark.positions) scene.ground_y = std::min(scene.ground_y, static_cast<double>(p.y));
-    }
+    scene.ground_y = ground == "origin" ? 0.0 : lo.y;
+    scene.ground_radius = render::ground_disc_radius(lo, hi, scene.ground_y);
     const render::Orbit orbit = read_orbit(c);
-    scene.camera = render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(), scene.width,
-                                        scene.height);
-    // The scene file is written by the render job itself, so a cook-only run (--stage cook) leaves none.
-    const fs::path pov = folder / ("." + exr.stem().string() + ".pov");
+    scene.camera = framing == "sphere"
+                       ? render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(),
+                                              scene.width, scene.height)
+                       : render::framed_camera(orbit, lo, hi, c.frame(), c.frame_start(), c.frame_end(), scene.width, scene.height);
 
     render::ExrHeader header;
     header.strings["scatree:graph"] = c.graph_hash();
@@ -115,21 +128,51 @@ NodeSpec declare_rop_povray() {
     header.strings["scatree:camera"] = camera;
     header.has_world_to_camera = true;
     header.world_to_camera = scene.camera.world_to_camera;
+    // Everything that goes into the frame's pixels: its scene, the include's content, POV-Ray's
+    // options and version. A frame whose EXR already carries it is up to date.
+    Hasher stamp;
+    stamp.add(std::string_view("scatree-scene/1")).add(render::frame_scene_text(scene)).add(hash).add(render::povray_version());
+    for (const std::string& option : render::render_options(scene)) stamp.add(option);
+    header.strings["scatree:scene"] = stamp.digest().hex();
 
     const Where where = c.where();
-    const bool keep = c.flag("keep_scene");
-    c.defer("rendered " + exr.string(), [pov, exr, scene, header, where, keep] {
-      TemporaryFile scene_file(pov.string());  // removed however the render ends, unless kept
-      try {
-        render::write_frame_scene(pov, scene);
-        render::run_povray(pov, exr, scene, header);
-      } catch (const Interrupted&) {
-        throw;
-      } catch (const Error& e) {
-        throw RuntimeError(where.prefix() + e.what());
-      }
-      if (keep) scene_file.keep();
-    });
+    render::ExrHeader existing;
+    const bool up_to_date = !c.force() && render::read_exr_header(exr, existing) &&
+                            existing.strings["scatree:scene"] == header.strings["scatree:scene"];
+    if (up_to_date) {
+      log_info("up to date: " + exr.string());
+    } else if (c.renders()) {
+      // The include is written once for every frame that shares it, and removed once the renders
+      // are done (kept with keep_scene).
+      const bool keep = c.flag("keep_scene");
+      const std::shared_ptr<void> shared_include = c.hold("include " + (folder / include).string(), [&]() -> std::shared_ptr<void> {
+        auto file = std::make_shared<TemporaryFile>((folder / include).string());
+        if (keep) file->keep();
+        io::Mesh render_bark = bark;
+        if (budget > 0 && render_bark.triangles.size() > budget) render_bark = meshing::decimate(render_bark, budget);
+        if (render_bark.normals.empty()) io::compute_vertex_normals(render_bark);  // smooth shading, not facets
+        render::write_geometry_include(folder / include, render_bark, leaves, bark_style, uv_tile);
+        return file;
+      });
+      // The scene file is written by the render job itself, so a cook-only run (--stage cook) leaves none.
+      const fs::path pov = folder / ("." + exr.stem().string() + ".pov");
+      c.defer("rendered " + exr.string(), [pov, exr, scene, header, where, keep, shared_include] {
+        TemporaryFile scene_file(pov.string());  // removed however the render ends, unless kept
+        Progress progress("render " + exr.filename().string(), 0);
+        try {
+          render::write_frame_scene(pov, scene);
+          render::run_povray(pov, exr, scene, header, [&](std::uint64_t done, std::uint64_t total) {
+            progress.update(done, std::to_string(done) + " of " + std::to_string(total) + " pixels");
+          });
+        } catch (const Interrupted&) {
+          throw;
+        } catch (const Error& e) {
+          throw RuntimeError(where.prefix() + e.what());
+        }
+        progress.finish();
+        if (keep) scene_file.keep();
+      });
+    }
     if (c.flag("contact_sheet")) {
       const fs::path sheet = folder / (stem + ".contact.png");
       c.collect("contact " + sheet.string(), exr, [sheet, where](const std::vector<fs::path>& frames) {
@@ -147,7 +190,7 @@ NodeSpec declare_rop_povray() {
         log_info("wrote " + sheet.string());
       });
     }
-    if (c.renders()) c.wrote(exr);  // a cook-only run renders nothing, so it reports no frame
+    if (c.renders() && !up_to_date) c.wrote(exr);  // a cook-only run renders nothing, so it reports no frame
     return nullptr;
   });
   return spec;

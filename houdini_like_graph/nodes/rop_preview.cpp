@@ -1,4 +1,9 @@
 // rop_preview: the skeleton ray-traced with Embree, a quick look without meshing or POV-Ray.
+#include <cstdio>
+#include <sstream>
+
+#include "core/hash.h"
+#include "core/log.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/nodes/orbit_params.h"
 #include "houdini_like_graph/registry.h"
@@ -13,7 +18,8 @@ NodeSpec declare_rop_preview() {
   NodeSpec spec("rop_preview",
                 "Ray-traces the skeleton directly with Embree: round linear curves with each node's radius, leaves as their "
                 "triangles, a sun with shadows and a sky with ambient occlusion. Writes the frame as .png, or as .exr "
-                "(half-float RGBA) with a .png beside it. The camera orbits like rop_povray's.");
+                "(half-float RGBA) with a .png beside it. The camera orbits like rop_povray's. A file that already holds "
+                "this picture (its scatree:scene stamp) is up to date and not rendered again (--force renders it).");
   spec.input("skeleton", {DataKind::kSkeleton}, "a skeleton with radii (pipe_radii)")
       .optional_input("leaves", {DataKind::kMesh}, "leaf cards (the leaves node)")
       .outputs(DataKind::kNone)
@@ -34,24 +40,38 @@ NodeSpec declare_rop_preview() {
     double radius;
     render::skeleton_bounds(tree, leaves, centre, radius);
     s.camera = render::orbit_camera(orbit, centre, radius, c.frame(), c.frame_start(), c.frame_end(), s.width, s.height);
-    const render::Image image = render::render_preview(tree, leaves, s);
+    // Everything the pixels depend on: the skeleton, the leaves, the settings and the camera. A
+    // file that already carries it is up to date.
+    std::ostringstream inputs;
+    for (std::size_t i = 0; i < c.input_count(); ++i) c.input(i)->save(inputs);
+    char settings[256];
+    std::snprintf(settings, sizeof(settings), "preview/1 %d %d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g", s.width, s.height,
+                  s.ao_samples, s.camera.position.x, s.camera.position.y, s.camera.position.z, s.camera.look_at.x,
+                  s.camera.look_at.y, s.camera.look_at.z, s.camera.horizontal_fov);
+    const std::string stamp = Hasher().add(std::string_view(settings)).add(inputs.str()).digest().hex();
     const fs::path path = c.path("path");
+    fs::path png = path;
+    png.replace_extension(".png");
+    if (!c.force() && render::read_png_text(png, "scatree:scene") == stamp) {
+      render::ExrHeader existing;
+      if (path.extension() != ".exr" || (render::read_exr_header(path, existing) && existing.strings["scatree:scene"] == stamp)) {
+        log_info("up to date: " + path.string());
+        return nullptr;
+      }
+    }
+    const render::Image image = render::render_preview(tree, leaves, s);
     if (path.extension() == ".exr") {
       render::ExrHeader header;
       header.strings["scatree:graph"] = c.graph_hash();
+      header.strings["scatree:scene"] = stamp;
       header.ints["scatree:frame"] = c.frame();
       header.has_world_to_camera = true;
       header.world_to_camera = s.camera.world_to_camera;
       render::write_exr(path, image, header);
       c.wrote(path);
-      fs::path png = path;
-      png.replace_extension(".png");
-      render::write_png(png, image);
-      c.wrote(png);
-    } else {
-      render::write_png(path, image);
-      c.wrote(path);
     }
+    render::write_png(png, image, 1.0, {{"scatree:scene", stamp}});
+    c.wrote(png);
     return nullptr;
   });
   return spec;

@@ -121,6 +121,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"all", "cook", "render", "sheets"}));
   run->add_option("--cache", cache_folder, "on-disk cache folder, shareable between runs and machines");
   run->add_option("--report", report_path, "write a JSON report of what each node did");
+  bool force = false;
+  run->add_flag("--force", force, "render frames and previews that are up to date (their scatree:scene stamp) again");
   graph::Limits limits;
   const CLI::Range budget(std::uint64_t{1}, std::uint64_t{1'000'000'000'000'000ULL}, "a whole number from 1 to 1e15");
   run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, checked before allocating (default 2000000000, for 24 GB)")
@@ -299,6 +301,7 @@ int main(int argc, char** argv) {
     options.frames = parse_frames(frame, frame_range);
     options.outputs = node_names;
     options.limits = limits;
+    options.force = force;
     options.stage = stage == "cook" ? graph::Stage::kCook : stage == "render" ? graph::Stage::kRender
                   : stage == "sheets" ? graph::Stage::kSheets : graph::Stage::kAll;
     options.jobs = jobs > 0 ? jobs : (threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()));

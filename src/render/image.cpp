@@ -42,6 +42,32 @@ void write_exr(const fs::path& path, const Image& image, const ExrHeader& header
   file.commit();
 }
 
+namespace {
+void copy_header(const Imf::Header& from, ExrHeader& header) {
+  for (auto it = from.begin(); it != from.end(); ++it) {
+    if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) header.strings[it.name()] = s->value();
+    if (const auto* n = dynamic_cast<const Imf::IntAttribute*>(&it.attribute())) header.ints[it.name()] = n->value();
+    if (const auto* m = dynamic_cast<const Imf::M44fAttribute*>(&it.attribute()); m && std::string(it.name()) == "worldToCamera") {
+      header.has_world_to_camera = true;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) header.world_to_camera[r][c] = m->value()[r][c];
+    }
+  }
+}
+}  // namespace
+
+bool read_exr_header(const fs::path& path, ExrHeader& header) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;
+  try {
+    Imf::RgbaInputFile in(path.c_str());
+    copy_header(in.header(), header);
+    return in.isComplete();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 Image read_exr(const fs::path& path, ExrHeader* header) {
   try {
     Imf::RgbaInputFile in(path.c_str());
@@ -55,17 +81,7 @@ Image read_exr(const fs::path& path, ExrHeader* header) {
       image.rgba[4 * i] = pixels[i].r, image.rgba[4 * i + 1] = pixels[i].g;
       image.rgba[4 * i + 2] = pixels[i].b, image.rgba[4 * i + 3] = pixels[i].a;
     }
-    if (header) {
-      for (auto it = in.header().begin(); it != in.header().end(); ++it) {
-        if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) header->strings[it.name()] = s->value();
-        if (const auto* n = dynamic_cast<const Imf::IntAttribute*>(&it.attribute())) header->ints[it.name()] = n->value();
-        if (const auto* m = dynamic_cast<const Imf::M44fAttribute*>(&it.attribute()); m && std::string(it.name()) == "worldToCamera") {
-          header->has_world_to_camera = true;
-          for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c) header->world_to_camera[r][c] = m->value()[r][c];
-        }
-      }
-    }
+    if (header) copy_header(in.header(), *header);
     return image;
   } catch (const std::exception& e) {
     throw RuntimeError("cannot read " + path.string() + " as OpenEXR: " + e.what());
@@ -124,7 +140,30 @@ Image read_png(const fs::path& path) {
   return image;
 }
 
-void write_png(const fs::path& path, const Image& image, double exposure) {
+std::string read_png_text(const fs::path& path, const std::string& key) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return {};
+  std::FILE* in = std::fopen(path.c_str(), "rb");
+  if (!in) return {};
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::string value;
+  if (png && info && !setjmp(png_jmpbuf(png))) {
+    png_init_io(png, in);
+    png_read_info(png, info);
+    png_textp texts = nullptr;
+    int count = 0;
+    png_get_text(png, info, &texts, &count);
+    for (int i = 0; i < count; ++i) {
+      if (key == texts[i].key) value.assign(texts[i].text, texts[i].text_length);
+    }
+  }
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(in);
+  return value;
+}
+
+void write_png(const fs::path& path, const Image& image, double exposure, const std::map<std::string, std::string>& text) {
   AtomicFile file(path);
   std::FILE* out = std::fopen(file.temporary_path().c_str(), "wb");
   if (!out) throw RuntimeError("cannot write " + path.string());
@@ -139,6 +178,20 @@ void write_png(const fs::path& path, const Image& image, double exposure) {
   png_init_io(png, out);
   png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGBA,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  std::vector<png_text> chunks;
+  std::vector<std::string> storage;
+  storage.reserve(2 * text.size());
+  for (const auto& [key, value] : text) {
+    storage.push_back(key);
+    storage.push_back(value);
+    png_text chunk{};
+    chunk.compression = PNG_TEXT_COMPRESSION_NONE;
+    chunk.key = storage[storage.size() - 2].data();
+    chunk.text = storage.back().data();
+    chunk.text_length = storage.back().size();
+    chunks.push_back(chunk);
+  }
+  if (!chunks.empty()) png_set_text(png, info, chunks.data(), static_cast<int>(chunks.size()));
   png_write_info(png, info);
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {

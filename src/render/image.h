@@ -31,12 +31,18 @@ struct ExrHeader {
 void write_exr(const std::filesystem::path& path, const Image& image, const ExrHeader& header);
 // Throws RuntimeError naming the file when it is not a readable EXR.
 Image read_exr(const std::filesystem::path& path, ExrHeader* header = nullptr);
+// Reads only the header of a complete EXR; false when there is none (missing, damaged, partial).
+bool read_exr_header(const std::filesystem::path& path, ExrHeader& header);
 // Adds `extra` to a header read from another writer's EXR, dropping what describes that file
 // (its channels, windows, compression) and POV-Ray's creation time stamp.
 void merge_exr_header(ExrHeader& into, const ExrHeader& extra);
 
 // sRGB 8-bit RGBA (alpha kept), after a filmic-ish tone map x / (1 + x) scaled by `exposure`.
-void write_png(const std::filesystem::path& path, const Image& image, double exposure = 1.0);
+// `text` goes into tEXt chunks (keys of at most 79 Latin-1 characters).
+void write_png(const std::filesystem::path& path, const Image& image, double exposure = 1.0,
+               const std::map<std::string, std::string>& text = {});
+// The tEXt chunk `key` of a PNG, or "" when the file or the chunk is missing.
+std::string read_png_text(const std::filesystem::path& path, const std::string& key);
 
 // Reads a PNG as write_png wrote it: the tone map undone, alpha premultiplied. Throws
 // RuntimeError naming the file.

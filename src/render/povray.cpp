@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <cerrno>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -121,6 +124,75 @@ void bounding_sphere(const std::vector<const io::Mesh*>& meshes, Vec3d& centre, 
   radius = std::max((hi - lo).length() * 0.5, 1e-6);
 }
 
+bool bounding_box(const std::vector<const io::Mesh*>& meshes, Vec3d& lo, Vec3d& hi) {
+  lo = Vec3d(1e300), hi = Vec3d(-1e300);
+  for (const io::Mesh* m : meshes) {
+    if (!m) continue;
+    for (const Vec3f& p : m->positions) {
+      lo = Vec3d(std::min(lo.x, double(p.x)), std::min(lo.y, double(p.y)), std::min(lo.z, double(p.z)));
+      hi = Vec3d(std::max(hi.x, double(p.x)), std::max(hi.y, double(p.y)), std::max(hi.z, double(p.z)));
+    }
+  }
+  return lo.x <= hi.x;
+}
+
+namespace {
+// The key light's direction (towards the light), shared by the scene and the ground's size.
+const Vec3d kKeyDirection = Vec3d(0.6, 1.0, 0.5).normalized();
+}  // namespace
+
+Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
+                     int height, double fill) {
+  const Vec3d centre = (lo + hi) * 0.5;
+  const double radius = std::max((hi - lo).length() * 0.5, 1e-6);
+  // Start from the bounding sphere's distance (always far enough), then move in while every
+  // corner stays inside the frame: the projection is monotone in the distance.
+  Orbit sphere = orbit;
+  sphere.margin = 1.0;
+  Camera far = orbit_camera(sphere, centre, radius, frame, first, last, width, height);
+  const Vec3d back = (far.position - centre).normalized();
+  const Vec3d right = (Vec3d(0, 1, 0) % back).normalized();
+  const Vec3d up = back % right;
+  const double tx = std::tan(far.horizontal_fov * kPi / 360.0), ty = tx * height / width;
+  auto fits = [&](double distance) {
+    const Vec3d eye = centre + back * distance;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3d p((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
+      const Vec3d d = p - eye;
+      const double depth = -(d ^ back);
+      if (depth <= 1e-9) return false;
+      if (std::fabs((d ^ right) / depth) > fill * tx || std::fabs((d ^ up) / depth) > fill * ty) return false;
+    }
+    return true;
+  };
+  double near = 0.0, farthest = (far.position - centre).length() / fill;
+  while (!fits(farthest)) farthest *= 2;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (near + farthest);
+    (fits(mid) ? farthest : near) = mid;
+  }
+  Orbit placed = orbit;
+  placed.margin = 1.0;
+  // orbit_camera puts the eye at radius / sin(fov / 2); give it the radius that lands at `farthest`.
+  const double hfov = far.horizontal_fov * kPi / 180.0;
+  const double vfov = 2.0 * std::atan(std::tan(hfov / 2) * height / width);
+  return orbit_camera(placed, centre, farthest * std::sin(std::min(hfov, vfov) / 2), frame, first, last, width, height);
+}
+
+double ground_disc_radius(const Vec3d& lo, const Vec3d& hi, double ground_y) {
+  const Vec3d centre((lo.x + hi.x) * 0.5, ground_y, (lo.z + hi.z) * 0.5);
+  double reach = 0.0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Vec3d p((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
+    // Where the light's ray through the corner meets the ground, and the corner's footprint.
+    const double t = std::max(0.0, (p.y - ground_y) / kKeyDirection.y);
+    const Vec3d shadow = p - kKeyDirection * t;
+    reach = std::max({reach, std::hypot(shadow.x - centre.x, shadow.z - centre.z), std::hypot(p.x - centre.x, p.z - centre.z)});
+  }
+  // The disc is opaque out to 65% of its radius and fades beyond.
+  return std::max(reach, 1e-6) / 0.65;
+}
+
 Camera orbit_camera(const Orbit& orbit, const Vec3d& centre, double radius, int frame, int first, int last, int width, int height) {
   const int count = std::max(1, last - first + 1);
   const double turn = (orbit.start + orbit.degrees * static_cast<double>(frame - first) / count) * kPi / 180.0;
@@ -200,6 +272,15 @@ void write_frame_scene(const fs::path& path, const FrameScene& s) {
   AtomicFile file(path);
   {
     std::ofstream out(file.temporary_path());
+    out << frame_scene_text(s);
+    if (!out.flush()) throw RuntimeError("cannot write " + path.string());
+  }
+  file.commit();
+}
+
+std::string frame_scene_text(const FrameScene& s) {
+  std::ostringstream out;
+  {
     const bool final_quality = s.quality == "final";
     char buffer[512];
     out << "#version 3.7;\n";
@@ -217,7 +298,7 @@ void write_frame_scene(const fs::path& path, const FrameScene& s) {
                   vec(s.camera.position).c_str(), vec(s.camera.look_at).c_str(), s.width, s.height, s.camera.horizontal_fov);
     out << buffer;
     // Key: an area light up and to one side, no jitter, so every run gives the same pixels.
-    const Vec3d key = s.centre + Vec3d(0.6, 1.0, 0.5).normalized() * (s.radius * 6);
+    const Vec3d key = s.centre + kKeyDirection * (s.radius * 6);
     const double size = s.radius * 0.8;
     std::snprintf(buffer, sizeof(buffer),
                   "light_source { %s color rgb <1.25,1.2,1.1> area_light <%.5g,0,0>, <0,0,%.5g>, %d, %d adaptive 1 circular orient }\n",
@@ -230,12 +311,11 @@ void write_frame_scene(const fs::path& path, const FrameScene& s) {
       std::snprintf(buffer, sizeof(buffer),
                     "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
                     " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
-                    s.radius * 1.15, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
+                    s.ground_radius, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
       out << buffer;
     }
-    if (!out.flush()) throw RuntimeError("cannot write " + path.string());
   }
-  file.commit();
+  return out.str();
 }
 
 fs::path find_povray() {
@@ -255,38 +335,90 @@ fs::path find_povray() {
   throw RuntimeError("POV-Ray is not installed (no povray on PATH): install the Debian package povray (apt-get install povray)");
 }
 
-void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, const ExrHeader& header) {
+std::vector<std::string> render_options(const FrameScene& s) {
+  const bool final_quality = s.quality == "final";
+  return {"+FE", "+UA", "+W" + std::to_string(s.width), "+H" + std::to_string(s.height), "-D", "-J", "+WT1",
+          final_quality ? "+A0.05" : "+A0.3", final_quality ? "+R3" : "+R2", "+AM2"};
+}
+
+const std::string& povray_version() {
+  static const std::string version = [] {
+    const fs::path program = find_povray();
+    int pipe_fds[2];
+    if (::pipe(pipe_fds) != 0) return std::string("unknown");
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 1);
+    posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
+    posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
+    std::string arg0 = program.string(), arg1 = "--version";
+    char* argv[] = {arg0.data(), arg1.data(), nullptr};
+    pid_t child = 0;
+    const int spawned = posix_spawn(&child, program.c_str(), &actions, nullptr, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(pipe_fds[1]);
+    std::string text;
+    char buffer[4096];
+    for (ssize_t n; spawned == 0 && (n = ::read(pipe_fds[0], buffer, sizeof(buffer))) != 0;) {
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) break;
+      if (text.size() < 65536) text.append(buffer, static_cast<std::size_t>(n));
+    }
+    ::close(pipe_fds[0]);
+    int status = 0;
+    if (spawned == 0) {
+      while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+      }
+    }
+    const auto at = text.find("POV-Ray 3");
+    return at == std::string::npos ? std::string("unknown") : text.substr(at, text.find('\n', at) - at);
+  }();
+  return version;
+}
+
+namespace {
+
+// The last "Rendered N of M pixels" that POV-Ray printed, read as its console file grows.
+class ProgressReader {
+ public:
+  explicit ProgressReader(std::string path) : path_(std::move(path)) {}
+  bool read(std::uint64_t& done, std::uint64_t& total) {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) return false;
+    in.seekg(static_cast<std::streamoff>(offset_));
+    std::string chunk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    offset_ += chunk.size();
+    tail_ = tail_.substr(tail_.size() > 64 ? tail_.size() - 64 : 0) + chunk;
+    bool found = false;
+    for (std::size_t at = tail_.find("Rendered "); at != std::string::npos; at = tail_.find("Rendered ", at + 1)) {
+      unsigned long long n = 0, m = 0;
+      if (std::sscanf(tail_.c_str() + at, "Rendered %llu of %llu pixels", &n, &m) == 2) {
+        done = n, total = m, found = true;
+      }
+    }
+    return found;
+  }
+
+ private:
+  std::string path_;
+  std::uint64_t offset_ = 0;
+  std::string tail_;
+};
+
+}  // namespace
+
+int run_povray_process(const fs::path& folder, const std::vector<std::string>& options, const std::string& console,
+                       const RenderProgress& progress) {
   const fs::path program = find_povray();
-  const fs::path folder = pov.parent_path().empty() ? fs::path(".") : pov.parent_path();
-  // POV-Ray writes into a temporary name beside the scene; scatree writes the final EXR.
-  const std::string stem = "." + exr.stem().string() + ".pov-" + std::to_string(::getpid());
-  const fs::path rendered = folder / (stem + ".exr");
-  const fs::path log = folder / (stem + ".log");
-  std::vector<std::string> args{program.string(),
-                                "+I" + pov.filename().string(),
-                                "+O" + rendered.filename().string(),
-                                "+FE",
-                                "+UA",
-                                "+W" + std::to_string(s.width),
-                                "+H" + std::to_string(s.height),
-                                "-D",
-                                "-J",
-                                "+WT1",
-                                s.quality == "final" ? "+A0.05" : "+A0.3",
-                                s.quality == "final" ? "+R3" : "+R2",
-                                "+AM2",
-                                "-GA",
-                                "+GF" + log.filename().string(),
-                                "+GW" + log.filename().string()};
+  std::vector<std::string> args{program.string()};
+  args.insert(args.end(), options.begin(), options.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  const std::string log_path = (folder / (stem + ".out")).string();
-  // Everything POV-Ray writes is temporary: a signal or an error removes it.
-  TemporaryFile rendered_file(rendered.string()), log_file(log.string()), out_file(log_path);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, console.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   // posix_spawn has no chdir before glibc 2.29's _np extension; Debian 12 has glibc 2.36.
   posix_spawn_file_actions_addchdir_np(&actions, folder.c_str());
@@ -302,17 +434,42 @@ void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, c
   posix_spawnattr_destroy(&attributes);
   if (spawned != 0) throw RuntimeError("cannot start " + program.string() + ": " + std::strerror(spawned));
   const int slot = register_child_group(child);
+  ProgressReader reader(console);
   int status = 0;
   try {
-    status = wait_for_child(child);
+    status = wait_for_child(child, [&] {
+      std::uint64_t done = 0, total = 0;
+      if (progress && reader.read(done, total)) progress(done, total);
+    });
   } catch (...) {
     unregister_child_group(slot);
     throw;
   }
   unregister_child_group(slot);
+  return status;
+}
+
+void run_povray(const fs::path& pov, const fs::path& exr, const FrameScene& s, const ExrHeader& header,
+                const RenderProgress& progress) {
+  const fs::path folder = pov.parent_path().empty() ? fs::path(".") : pov.parent_path();
+  // POV-Ray writes into a temporary name beside the scene; scatree writes the final EXR.
+  // Short (any legal EXR name works) and unique among the renders running at once.
+  static std::atomic<unsigned> counter{0};
+  const std::string stem = ".scatree-pov-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const fs::path rendered = folder / (stem + ".exr");
+  const fs::path log = folder / (stem + ".log");
+  const std::string console = (folder / (stem + ".out")).string();
+  // Everything POV-Ray writes is temporary: a signal or an error removes it.
+  TemporaryFile rendered_file(rendered.string()), log_file(log.string()), console_file(console);
+  std::vector<std::string> options{"+I" + pov.filename().string(), "+O" + rendered.filename().string()};
+  for (const std::string& option : render_options(s)) options.push_back(option);
+  for (const std::string& option : {std::string("-GA"), "+GF" + log.filename().string(), "+GW" + log.filename().string()}) {
+    options.push_back(option);
+  }
+  const int status = run_povray_process(folder, options, console, progress);
   auto tail = [&]() {
     std::deque<std::string> last;
-    for (const fs::path& file : {log, fs::path(log_path)}) {
+    for (const fs::path& file : {log, fs::path(console)}) {
       std::ifstream in(file);
       std::string line;
       while (std::getline(in, line)) {

@@ -3,7 +3,9 @@
 // headless into OpenEXR with alpha, then scatree's own header attributes added.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,18 @@ Camera orbit_camera(const Orbit& orbit, const Vec3d& centre, double radius, int 
 
 // Bounding sphere (centre and radius) of the meshes' vertices, from their bounding box.
 void bounding_sphere(const std::vector<const io::Mesh*>& meshes, Vec3d& centre, double& radius);
+// Bounding box of the meshes' vertices; false when they are all empty.
+bool bounding_box(const std::vector<const io::Mesh*>& meshes, Vec3d& lo, Vec3d& hi);
+
+// The orbit camera for `frame`, looking at the box's centre from as close as keeps every corner
+// of the box inside `fill` of the frame's half width and half height (0.92: the box spans about
+// 92% of the frame along its tighter side). The orbit's margin is not used.
+Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
+                     int height, double fill = 0.92);
+
+// The radius of a ground disc at height `ground_y`, centred under the box, that holds the box's
+// footprint and its shadow from the key light, with room for the disc's faded rim.
+double ground_disc_radius(const Vec3d& lo, const Vec3d& hi, double ground_y);
 
 // Writes `Scatree_Bark` and (with leaves) `Scatree_Leaves` as mesh2 objects, numbers in %.5g.
 // Leaves take their colours from the mesh's per-vertex colours through a texture list.
@@ -48,13 +62,29 @@ struct FrameScene {
   Vec3d centre;              // of the tree, for the ground and the light
   double radius = 1.0;
   double ground_y = 0.0;
+  double ground_radius = 1.0;  // of the disc
   bool ground = true;        // the shadow-catching disc at ground_y
   bool leaves = false;
   std::string quality = "preview";  // or "final"
   int width = 640, height = 360;
 };
 
+// The frame's scene file, and writing it.
+std::string frame_scene_text(const FrameScene& scene);
 void write_frame_scene(const std::filesystem::path& path, const FrameScene& scene);
+
+// POV-Ray's command-line options for the scene's size and quality (no file names).
+std::vector<std::string> render_options(const FrameScene& scene);
+// "POV-Ray 3.7.0.10.unofficial": the first line of `povray --version`, read once.
+const std::string& povray_version();
+
+// Pixels rendered so far, of the total, as POV-Ray reports them.
+using RenderProgress = std::function<void(std::uint64_t done, std::uint64_t total)>;
+
+// Runs povray with `options` in `folder` (its own process group, stopped by Ctrl-C with
+// scatree), its console in `console`, feeding `progress` from it. Returns the wait status.
+int run_povray_process(const std::filesystem::path& folder, const std::vector<std::string>& options,
+                       const std::string& console, const RenderProgress& progress = {});
 
 // The povray program: $SCATREE_POVRAY if set, else `povray` on PATH. Throws RuntimeError naming
 // the Debian package when there is none.
@@ -65,6 +95,6 @@ std::filesystem::path find_povray();
 // error holds POV-Ray's last log lines and no EXR is left behind.
 // `header` is written into the EXR with POV-Ray's own attributes (less its creation time).
 void run_povray(const std::filesystem::path& pov, const std::filesystem::path& exr, const FrameScene& scene,
-                const ExrHeader& header);
+                const ExrHeader& header, const RenderProgress& progress = {});
 
 }  // namespace scatree::render

@@ -1,0 +1,141 @@
+// Final frames through POV-Ray, as a user runs them: unchanged frames are skipped, a change
+// re-renders exactly the frames it reaches, the camera fits the tree, and Ctrl-C stops POV-Ray
+// and leaves nothing behind.
+#include <dirent.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "render/image.h"
+#include "support/support.h"
+
+namespace fs = std::filesystem;
+using namespace scatree;
+using nlohmann::json;
+
+namespace {
+
+class FinalFrames : public test::ScratchTest {
+ protected:
+  // A small grown tree, meshed, rendered by `turntable` over frames 1-3.
+  std::string tree_graph(const std::string& render_params) {
+    const fs::path path = dir_ / "g.json";
+    test::write_text(path, R"({
+  "format": "scatree-graph/1",
+  "frames": [1, 3],
+  "nodes": {
+    "ball": {"type": "sphere", "params": {"center": [0, 1, 0], "radius": 0.6, "voxel_size": 0.05}},
+    "pts": {"type": "scatter", "inputs": ["ball"], "params": {"count": 400}},
+    "tree": {"type": "sca_grow", "inputs": ["pts"], "params": {"segment_length": 0.06}},
+    "thick": {"type": "pipe_radii", "inputs": ["tree"], "params": {"tip_radius": 0.01}},
+    "tubes": {"type": "vdb_from_skeleton", "inputs": ["thick"], "params": {"voxel_size": 0.01}},
+    "bark": {"type": "convert_vdb", "inputs": ["tubes"], "params": {"adaptivity": 0.2}},
+    "turntable": {"type": "rop_povray", "inputs": ["bark"], "params": {"path": "out/t.$F4.exr", )" + render_params + R"(}}
+  }
+}
+)");
+    return path.string();
+  }
+  json run(const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"run", (dir_ / "g.json").string(), "--cache", (dir_ / "cache").string(), "--report",
+                                     (dir_ / "report.json").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto result = test::run_scatree(args);
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+    return json::parse(test::read_text(dir_ / "report.json"));
+  }
+  // The frames the report says were rendered.
+  static std::vector<std::string> rendered(const json& report) {
+    std::vector<std::string> files;
+    for (const auto& entry : report["nodes"]) {
+      if (entry["type"] != "rop_povray") continue;
+      for (const auto& file : entry["output"]["files"]) files.push_back(fs::path(file.get<std::string>()).filename().string());
+    }
+    return files;
+  }
+};
+
+// Folders and processes that mention `text` in their command line.
+int processes_mentioning(const std::string& text) {
+  int count = 0;
+  DIR* proc = ::opendir("/proc");
+  while (dirent* entry = proc ? ::readdir(proc) : nullptr) {
+    if (!std::isdigit(static_cast<unsigned char>(entry->d_name[0]))) continue;
+    std::ifstream in(std::string("/proc/") + entry->d_name + "/cmdline", std::ios::binary);
+    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmdline.rfind("povray", 0) == 0 || cmdline.find("/povray") != std::string::npos) {
+      // POV-Ray runs in the scene's folder: its cwd tells whose it is.
+      std::error_code ec;
+      const fs::path cwd = fs::read_symlink(std::string("/proc/") + entry->d_name + "/cwd", ec);
+      if (!ec && cwd.string().find(text) != std::string::npos) ++count;
+    }
+  }
+  if (proc) ::closedir(proc);
+  return count;
+}
+
+}  // namespace
+
+TEST_F(FinalFrames, UnchangedFramesAreSkippedAndAChangeRerendersExactlyItsFrames) {
+  tree_graph(R"("resolution": [48, 27], "ground": "none", "elevation": {"expr": "12"})");
+  EXPECT_EQ(rendered(run({})), (std::vector<std::string>{"t.0001.exr", "t.0002.exr", "t.0003.exr"}));
+  const std::string first = test::read_text(dir_ / "out" / "t.0002.exr");
+  // Unchanged: nothing renders, nothing is rewritten.
+  EXPECT_TRUE(rendered(run({})).empty());
+  EXPECT_EQ(test::read_text(dir_ / "out" / "t.0002.exr"), first);
+  // A change that reaches frame 2 alone.
+  EXPECT_EQ(rendered(run({"--set", "turntable.elevation={\"expr\": \"$F == 2 ? 20 : 12\"}"})), (std::vector<std::string>{"t.0002.exr"}));
+  EXPECT_NE(test::read_text(dir_ / "out" / "t.0002.exr"), first);
+  // --force renders all of them again.
+  EXPECT_EQ(rendered(run({"--force"})).size(), 3u);
+  // Nothing of POV-Ray's is left: no scene, include, log or raw frame.
+  for (const auto& entry : fs::directory_iterator(dir_ / "out")) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name.rfind("t.", 0) == 0 && (entry.path().extension() == ".exr" || entry.path().extension() == ".png")) << name;
+  }
+}
+
+TEST_F(FinalFrames, TheTreeFillsMostOfTheFrameHeight) {
+  tree_graph(R"("resolution": [64, 36], "ground": "none")");
+  run({"--frame", "1"});
+  const render::Image image = render::read_exr(dir_ / "out" / "t.0001.exr");
+  int top = image.height, bottom = -1, left = image.width, right = -1;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      if (image.at(x, y)[3] > 0.5f) top = std::min(top, y), bottom = std::max(bottom, y), left = std::min(left, x), right = std::max(right, x);
+    }
+  ASSERT_GE(bottom, 0) << "no tree in the frame";
+  const double share = static_cast<double>(bottom - top + 1) / image.height;
+  EXPECT_GE(share, 0.7) << "the tree spans rows " << top << " to " << bottom;
+  // Fitted, not cropped: the tree keeps clear of the frame's edges.
+  EXPECT_GT(top, 0);
+  EXPECT_LT(bottom, image.height - 1);
+  EXPECT_GT(left, 0);
+  EXPECT_LT(right, image.width - 1);
+}
+
+TEST_F(FinalFrames, CtrlCStopsPovrayAndLeavesNothingBehind) {
+  const std::string path = tree_graph(R"("resolution": [1920, 1080], "quality": "final")");
+  const int pid = test::spawn_scatree({"run", path, "--frame", "1"}, dir_ / "stdout.txt", dir_ / "stderr.txt");
+  // Wait for POV-Ray to be rendering.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (processes_mentioning(dir_.string()) == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_GT(processes_mentioning(dir_.string()), 0) << "POV-Ray never started: " << test::read_text(dir_ / "stderr.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto sent = std::chrono::steady_clock::now();
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(test::wait_for(pid), 130) << test::read_text(dir_ / "stderr.txt");
+  // The issue asks for 2 s; the bound leaves room for a loaded test machine.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 5.0);
+  EXPECT_EQ(processes_mentioning(dir_.string()), 0);
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(dir_ / "out")) left.push_back(entry.path().filename().string());
+  EXPECT_TRUE(left.empty()) << left.front();
+}
