@@ -311,7 +311,7 @@ std::string frame_scene_text(const FrameScene& s) {
       std::snprintf(buffer, sizeof(buffer),
                     "disc { <0,0,0>, y, 1 pigment { spherical color_map { [0 rgbt <0.5,0.5,0.48,1>] [0.35 rgbt <0.5,0.5,0.48,0>] } }\n"
                     " finish { ambient 0 diffuse 0.85 } scale %.5g translate %s }\n",
-                    s.ground_radius, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
+                    s.ground_radius > 0 ? s.ground_radius : s.radius * 1.15, vec(s.centre.x, s.ground_y, s.centre.z).c_str());
       out << buffer;
     }
   }

@@ -62,7 +62,7 @@ struct FrameScene {
   Vec3d centre;              // of the tree, for the ground and the light
   double radius = 1.0;
   double ground_y = 0.0;
-  double ground_radius = 1.0;  // of the disc
+  double ground_radius = 0.0;  // of the disc; 0 for 1.15 times `radius`
   bool ground = true;        // the shadow-catching disc at ground_y
   bool leaves = false;
   std::string quality = "preview";  // or "final"

@@ -136,14 +136,14 @@ TEST_F(RenderTest, TwoFramesRenderIntoHalfRgbaExrsWithTheTreeInAlphaAndTheirHead
   for (std::size_t i = 0; i < frames[0].rgba.size(); ++i) difference += std::fabs(frames[0].rgba[i] - frames[1].rgba[i]);
   EXPECT_GT(difference, 1.0);
   EXPECT_TRUE(fs::exists(dir_ / "out" / "turn.contact.png"));
-  // One shared include for both frames; no scene files or POV-Ray temporaries left.
+  // The shared include is gone after the renders; no scene files or POV-Ray temporaries left.
   std::size_t includes = 0;
   for (const auto& e : fs::directory_iterator(dir_ / "out")) {
     includes += e.path().extension() == ".inc";
     EXPECT_NE(e.path().extension(), ".pov") << e.path();
     EXPECT_EQ(e.path().string().find(".pov-"), std::string::npos) << e.path();
   }
-  EXPECT_EQ(includes, 1u);
+  EXPECT_EQ(includes, 0u);
 }
 
 TEST_F(RenderTest, WithoutPovRayTheErrorNamesTheDebianPackage) {
