@@ -57,3 +57,8 @@ if(SCATREE_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+option(SCATREE_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; run them with tools/fuzz)" OFF)
+if(SCATREE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 namespace scatree::graph {
 namespace {
 
-constexpr char kMagic[16] = {'S', 'C', 'A', 'T', 'R', 'E', 'E', '-', 'C', 'A', 'C', 'H', 'E', '/', '1', '\n'};
+constexpr char kMagic[16] = {'S', 'C', 'A', 'T', 'R', 'E', 'E', '-', 'C', 'A', 'C', 'H', 'E', '/', '2', '\n'};
 
 void put_u64(std::string& out, std::uint64_t value) {
   for (int i = 0; i < 8; ++i) out += static_cast<char>(value >> (8 * i));

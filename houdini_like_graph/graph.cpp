@@ -408,11 +408,16 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
   if (!nodes.is_object()) at.fail("/nodes", std::string("nodes: expected an object of named nodes, got ") + json_type_text(nodes));
 
   // nlohmann's object keeps keys sorted; file order comes from the recorded lines.
+  // Each name's line is looked up once, not once per comparison (long graphs parse in n log n).
+  std::vector<std::pair<int, std::string>> by_line;
+  for (auto it = nodes.begin(); it != nodes.end(); ++it) {
+    by_line.emplace_back(at.line("/nodes/" + escape_pointer_token(it.key())), it.key());
+  }
+  std::stable_sort(by_line.begin(), by_line.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<std::string> names;
-  for (auto it = nodes.begin(); it != nodes.end(); ++it) names.push_back(it.key());
-  std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
-    return at.line("/nodes/" + escape_pointer_token(a)) < at.line("/nodes/" + escape_pointer_token(b));
-  });
+  names.reserve(by_line.size());
+  for (auto& entry : by_line) names.push_back(std::move(entry.second));
 
   std::vector<PendingInputs> pending;
   for (const std::string& name : names) {
@@ -459,7 +464,10 @@ Graph parse_graph_text(const std::string& text, const std::string& display, cons
     GraphNode& node = graph.nodes[n];
     const PendingInputs& inputs = pending[n];
     std::size_t position = 0;
-    for (const auto& [port, value] : inputs.ports) {
+    for (const auto& entry : inputs.ports) {
+      // Named, not a structured binding: clang 14 does not let a lambda capture a binding.
+      const std::string& port = entry.first;
+      const json& value = entry.second;
       const std::string port_pointer = port.empty() ? inputs.pointer : inputs.pointer + "/" + escape_pointer_token(port);
       auto add = [&](const json& upstream, const std::string& pointer) {
         Connection connection;

@@ -31,7 +31,7 @@ target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_attraction.cpp cli/test_growth_graph.cpp cli/test_hardening.cpp)
 target_link_libraries(test_cli PRIVATE OpenVDB::openvdb)
 
-scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp)
+scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp volume/test_level_set_io.cpp)
 target_link_libraries(test_volume PRIVATE scatree_volume scatree_sampling scatree_meshing TBB::tbb)
 
 # Benchmarks: built with the tests, run by tools/bench (never by ctest).
@@ -80,3 +80,7 @@ endforeach()
 add_test(NAME Random.BatchesReproduceAndRedrawStalledTrees
          COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/python/check_random.py
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/random_check)
+
+# The mesh and point readers on hostile input (what tests/fuzz found).
+scatree_test(test_io_readers io/test_readers.cpp)
+target_link_libraries(test_io_readers PRIVATE scatree_io)

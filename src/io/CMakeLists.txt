@@ -1,7 +1,9 @@
 add_library(scatree_io STATIC
+  input.cpp
   mesh.cpp
   mesh_files.cpp
   mesh_writers.cpp
+  ply_reader.cpp
   point_files.cpp
   points.cpp
   skeleton_files.cpp

@@ -145,6 +145,22 @@ Mesh read_mesh_binary(std::istream& in) {
   read_array(in, mesh.normals, "mesh data");
   read_array(in, mesh.uvs, "mesh data");
   read_array(in, mesh.colors, "mesh data");
+  // Cache entries can be forged as well as files can: what the nodes downstream index by must hold.
+  const std::size_t n = mesh.positions.size();
+  if ((!mesh.normals.empty() && mesh.normals.size() != n) || (!mesh.uvs.empty() && mesh.uvs.size() != n) ||
+      (!mesh.colors.empty() && mesh.colors.size() != n)) {
+    throw RuntimeError("damaged mesh data: its normals, texture coordinates or colours do not match its vertices");
+  }
+  for (const Vec3f& p : mesh.positions) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      throw RuntimeError("damaged mesh data: a vertex has a non-finite coordinate");
+    }
+  }
+  for (const Triangle& t : mesh.triangles) {
+    for (std::uint32_t index : t) {
+      if (index >= n) throw RuntimeError("damaged mesh data: a face refers to a missing vertex");
+    }
+  }
   return mesh;
 }
 

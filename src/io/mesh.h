@@ -44,7 +44,8 @@ void compute_vertex_normals(Mesh& mesh);
 Mesh merge_meshes(const std::vector<const Mesh*>& meshes);
 
 // Compact binary form for the on-disk cache. read_mesh_binary throws RuntimeError on a truncated
-// or foreign stream.
+// or foreign stream, and on data that breaks what a mesh's users index by (a face referring to a
+// missing vertex, per-vertex arrays of another length) or holds a non-finite vertex.
 void write_mesh_binary(const Mesh& mesh, std::ostream& out);
 Mesh read_mesh_binary(std::istream& in);
 

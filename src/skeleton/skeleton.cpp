@@ -1,5 +1,6 @@
 #include "skeleton/skeleton.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <istream>
@@ -34,7 +35,13 @@ void Skeleton::validate() const {
       radius.size() != n) {
     throw RuntimeError("skeleton arrays do not match the number of nodes");
   }
+  if (trees < 0) throw RuntimeError("skeleton data has a negative tree count");
+  const std::int32_t tree_ids = std::max(trees, std::int32_t{1});
   for (std::size_t i = 0; i < n; ++i) {
+    if (tree[i] < 0 || tree[i] >= tree_ids) {
+      throw RuntimeError("skeleton node " + std::to_string(i) + " belongs to tree " + std::to_string(tree[i]) + " of " +
+                         std::to_string(tree_ids));
+    }
     if (parent[i] >= static_cast<std::int32_t>(i)) throw RuntimeError("skeleton node " + std::to_string(i) + " comes before its parent");
     const Vec3d& p = positions[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(radius[i])) {

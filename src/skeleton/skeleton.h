@@ -34,7 +34,8 @@ struct Skeleton {
   // Appends a node; returns its index.
   std::int32_t add_node(const Vec3d& position, std::int32_t parent_index, bool is_trunk, std::int32_t tree_id,
                         std::int32_t iteration);
-  // Throws RuntimeError if arrays disagree, a parent does not precede its child, or a value is not finite.
+  // Throws RuntimeError if arrays disagree, a parent does not precede its child, a node's tree is
+  // outside [0, max(trees, 1)), or a value is not finite.
   void validate() const;
   // Children of every node, in ascending order.
   std::vector<std::vector<std::int32_t>> children() const;
