@@ -84,3 +84,13 @@ add_test(NAME Random.BatchesReproduceAndRedrawStalledTrees
 # The mesh and point readers on hostile input (what tests/fuzz found).
 scatree_test(test_io_readers io/test_readers.cpp)
 target_link_libraries(test_io_readers PRIVATE scatree_io)
+
+# Decimation (meshoptimizer) against CGAL's edge collapse: the test, and the benchmark on the default tree.
+scatree_test(test_decimate meshing/test_decimate.cpp)
+target_link_libraries(test_decimate PRIVATE scatree_meshing scatree_tubes scatree_sca scatree_skeleton scatree_volume CGAL::CGAL)
+add_executable(bench_decimate bench/bench_decimate.cpp)
+target_link_libraries(bench_decimate PRIVATE scatree_meshing scatree_io CGAL::CGAL benchmark::benchmark)
+target_compile_definitions(bench_decimate PRIVATE SCATREE_BINARY="$<TARGET_FILE:scatree>" SCATREE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  SCATREE_BENCH_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(bench_decimate scatree)
+set_target_properties(bench_decimate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

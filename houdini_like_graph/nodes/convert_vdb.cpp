@@ -28,7 +28,7 @@ NodeSpec declare_convert_vdb() {
                  .at_least(0).at_most(100))
       .param(param::number("uv_tile", 0.1, "with a skeleton: world units per texture repeat, around and along the bark")
                  .above(0).at_most(1e6).in("world units"))
-      .param(param::integer("decimate_faces", 0, "a face budget met by edge collapse (CGAL, Lindstrom-Turk); 0 for none")
+      .param(param::integer("decimate_faces", 0, "a face budget met by edge collapse (meshoptimizer), keeping a closed manifold closed and manifold; 0 for none")
                  .at_least(0).at_most(1000000000))
       .param(param::flag("cleanup", true,
                          "drop stray pieces of fewer than min_piece_faces faces, and part the vertices volumeToMesh puts "

@@ -1,17 +1,472 @@
-// The translation unit that includes CGAL's surface mesh simplification.
+// Decimation with meshoptimizer, in chunks, checked so that a manifold surface stays manifold.
+//
+// meshoptimizer collapses edges without CGAL's link condition: on thin twigs it can fold a tube
+// flat (two faces back to back, an edge in four faces), cut a handle, or let a small piece vanish.
+// A collapse that went wrong is only found afterwards, and redoing it means redoing the run. So
+// the mesh is cut into chunks, each decimated on its own with its border locked (every vertex of
+// a result is a vertex of the input, so neighbouring chunks still meet exactly): a chunk that went
+// wrong is redone alone, with the faces around the bad spot kept, and the chunks run in parallel.
+// Chunks are a few thousand faces at mild budgets and grow as the budget shrinks, so that their
+// locked borders stay a small share of what they keep (chunk_faces_for).
 #include "meshing/decimate.h"
 
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/Surface_mesh.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Bounded_normal_change_placement.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_cost.h>
-#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_placement.h>
-#include <CGAL/Surface_mesh_simplification/edge_collapse.h>
+#include <meshoptimizer.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
-#include "core/error.h"
+#include <algorithm>
+#include <atomic>
+#include <cfloat>
+#include <cstdint>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/log.h"
 
 namespace scatree::meshing {
+namespace {
+
+using Indices = std::vector<std::uint32_t>;  // three a face
+
+// Faces a chunk starts with; halves of a chunk that fails its checks go down to kSmallestChunk.
+constexpr std::size_t kChunkFaces = 4096;
+constexpr std::size_t kSmallestChunk = 64;
+
+void sort_unique(Indices& values) {
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+}
+
+void append_face(Indices& to, const Indices& from, std::size_t f) {
+  to.insert(to.end(), from.begin() + f * 3, from.begin() + f * 3 + 3);
+}
+
+// Vertices welded by exact position (-0 and +0 as one, as check_mesh compares them), unused ones
+// dropped.
+struct Welded {
+  std::vector<float> xyz;  // three a vertex
+  Indices indices;
+  std::size_t vertices() const { return xyz.size() / 3; }
+  std::size_t faces() const { return indices.size() / 3; }
+};
+
+Welded weld(const io::Mesh& mesh) {
+  std::vector<float> xyz(mesh.positions.size() * 3);
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    for (int k = 0; k < 3; ++k) xyz[v * 3 + k] = mesh.positions[v][k] + 0.0f;
+  }
+  Indices indices(mesh.triangles.size() * 3);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) std::copy_n(mesh.triangles[f].begin(), 3, indices.begin() + f * 3);
+  std::vector<unsigned int> remap(mesh.positions.size());
+  const std::size_t unique = meshopt_generateVertexRemap(remap.data(), indices.data(), indices.size(), xyz.data(),
+                                                         mesh.positions.size(), 3 * sizeof(float));
+  Welded w;
+  w.xyz.resize(unique * 3);
+  meshopt_remapVertexBuffer(w.xyz.data(), xyz.data(), mesh.positions.size(), 3 * sizeof(float), remap.data());
+  w.indices.resize(indices.size());
+  meshopt_remapIndexBuffer(w.indices.data(), indices.data(), indices.size(), remap.data());
+  return w;
+}
+
+// The faces around each vertex, each with the edge across from the vertex, in winding order.
+struct Rings {
+  std::vector<std::uint32_t> offset;  // vertex v's corners are [offset[v], offset[v + 1])
+  std::vector<std::uint32_t> face;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> far_edge;
+};
+
+Rings rings(const Indices& indices, std::size_t vertices) {
+  Rings r;
+  r.offset.assign(vertices + 1, 0);
+  for (std::uint32_t v : indices) r.offset[v + 1]++;
+  for (std::size_t v = 0; v < vertices; ++v) r.offset[v + 1] += r.offset[v];
+  r.face.resize(indices.size());
+  r.far_edge.resize(indices.size());
+  std::vector<std::uint32_t> fill(r.offset.begin(), r.offset.end() - 1);
+  for (std::size_t c = 0; c < indices.size(); ++c) {
+    const std::size_t f = c / 3, k = c % 3;
+    const std::uint32_t at = fill[indices[c]]++;
+    r.face[at] = static_cast<std::uint32_t>(f);
+    r.far_edge[at] = {indices[f * 3 + (k + 1) % 3], indices[f * 3 + (k + 2) % 3]};
+  }
+  return r;
+}
+
+// kClosed: the far edges chain into one cycle of three or more (an inner vertex of a 2-manifold);
+// kOpen: into one chain (a vertex on a border); kComplex: anything else; kUnused: no faces.
+enum class Fan : std::uint8_t { kClosed, kOpen, kComplex, kUnused };
+
+struct FanShape {
+  Fan fan = Fan::kUnused;
+  std::uint32_t first = 0, last = 0;  // kOpen: the chain runs from edge v -> first round to last -> v
+  std::uint32_t degree = 0;           // edges at the vertex
+
+  bool operator==(const FanShape& o) const { return fan == o.fan && (fan != Fan::kOpen || (first == o.first && last == o.last)); }
+  bool operator!=(const FanShape& o) const { return !(*this == o); }
+};
+
+// Reuses its buffers from vertex to vertex: most fans have five to seven faces.
+class FanClassifier {
+ public:
+  FanShape operator()(const Rings& r, std::uint32_t v) {
+    const std::size_t n = r.offset[v + 1] - r.offset[v];
+    if (n == 0) return {};
+    edges_.assign(r.far_edge.begin() + r.offset[v], r.far_edge.begin() + r.offset[v + 1]);
+    auto complex = [&] { return FanShape{Fan::kComplex, 0, 0, neighbours()}; };
+    for (const auto& [a, b] : edges_) {
+      if (a == v || b == v || a == b) return complex();
+    }
+    const bool small = n <= 16;
+    if (!small) std::sort(edges_.begin(), edges_.end());
+    // The far edge that starts where edge i ends, if any.
+    auto successor = [&](std::size_t i) {
+      const std::uint32_t at = edges_[i].second;
+      if (small) {
+        for (std::size_t j = 0; j < n; ++j) {
+          if (edges_[j].first == at) return j;
+        }
+        return kNone;
+      }
+      const auto it = std::lower_bound(edges_.begin(), edges_.end(), std::make_pair(at, std::uint32_t{0}));
+      return it != edges_.end() && it->first == at ? static_cast<std::size_t>(it - edges_.begin()) : kNone;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = small ? 0 : i + 1; j < (small ? i : std::min(n, i + 2)); ++j) {
+        if (edges_[j].first == edges_[i].first) return complex();
+      }
+    }
+    next_.assign(n, kNone);
+    predecessors_.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      next_[i] = successor(i);
+      if (next_[i] != kNone && ++predecessors_[next_[i]] > 1) return complex();
+    }
+    // A chain starts where no far edge ends; a cycle has no start.
+    std::size_t starts = 0, start = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (predecessors_[i] == 0) starts++, start = i;
+    }
+    if (starts > 1) return complex();
+    std::size_t steps = 1, end = start;
+    for (std::size_t i = next_[start]; i != kNone && i != start; i = next_[i]) ++steps, end = i;
+    if (steps != n) return complex();
+    const auto degree = static_cast<std::uint32_t>(n);
+    if (starts == 1) return {Fan::kOpen, edges_[start].first, edges_[end].second, degree + 1};
+    return n >= 3 ? FanShape{Fan::kClosed, 0, 0, degree} : complex();  // two faces back to back are no surface
+  }
+
+ private:
+  // The distinct far-edge corners: the vertex's neighbours.
+  std::uint32_t neighbours() {
+    ids_.clear();
+    for (const auto& [a, b] : edges_) ids_.push_back(a), ids_.push_back(b);
+    sort_unique(ids_);
+    return static_cast<std::uint32_t>(ids_.size());
+  }
+
+  static constexpr std::size_t kNone = SIZE_MAX;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges_;
+  std::vector<std::size_t> next_;
+  std::vector<std::uint32_t> predecessors_;
+  Indices ids_;
+};
+
+// Connected pieces by shared vertex: a piece number per vertex.
+Indices pieces(const Indices& indices, std::size_t vertices) {
+  Indices parent(vertices);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (std::size_t c = 0; c < indices.size(); c += 3) {
+    for (int k = 1; k < 3; ++k) {
+      const std::uint32_t a = find(indices[c]), b = find(indices[c + k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  for (std::uint32_t v = 0; v < vertices; ++v) parent[v] = find(v);
+  return parent;
+}
+
+// The number of pieces and V - E + F, given every vertex's fan: with a chunk's border fixed, the
+// two say its topology.
+std::pair<std::size_t, long> topology(const Indices& indices, const std::vector<FanShape>& fans) {
+  const Indices piece = pieces(indices, fans.size());
+  std::size_t count = 0;
+  long used = 0, ends = 0;
+  for (std::uint32_t v = 0; v < fans.size(); ++v) {
+    if (fans[v].fan == Fan::kUnused) continue;
+    used++;
+    count += piece[v] == v;
+    ends += fans[v].degree;
+  }
+  return {count, used - ends / 2 + static_cast<long>(indices.size() / 3)};
+}
+
+// A piece of the full mesh, decimated on its own with its border locked.
+struct Chunk {
+  Indices faces;          // face numbers in the full mesh
+  double ratio = 1;       // faces to keep per face, of those not kept as they are
+  Indices keep_around;    // full-mesh vertices whose faces it keeps as they are
+  Indices result;         // the decimated faces, in the full mesh's vertex numbers
+  std::size_t kept = 0;   // faces of the result kept as they are
+  bool checked = false;   // the result passed decimate_chunk's checks
+  bool counted = false;   // in the progress
+};
+
+// Tries of a chunk, each keeping more faces around the spots the last one got wrong.
+constexpr int kChunkTries = 4;
+
+// Decimates one chunk: meshoptimizer on its faces, its border (and the mesh's own boundary)
+// locked. Then checks it: every vertex's fan of the same kind as before (one cycle, or one chain
+// between the same two border edges), the same pieces and the same Euler characteristic. Pieces
+// that vanish come back as they were; faces around the chunk's complex vertices, and around the
+// vertices one try got wrong, are kept as they are on the next. `local_of` is scratch, one entry
+// per full-mesh vertex, all UINT32_MAX, and left so.
+void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
+  Indices vertices, all;
+  for (std::uint32_t f : chunk.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = w.indices[f * 3 + k];
+      if (local_of[v] == UINT32_MAX) local_of[v] = static_cast<std::uint32_t>(vertices.size()), vertices.push_back(v);
+      all.push_back(local_of[v]);
+    }
+  }
+  const std::size_t n = vertices.size();
+  std::vector<float> xyz(n * 3);
+  for (std::size_t i = 0; i < n; ++i) std::copy_n(w.xyz.begin() + vertices[i] * 3, 3, xyz.begin() + i * 3);
+  const Rings ring = rings(all, n);
+  std::vector<char> keep(chunk.faces.size(), 0);
+  std::vector<std::uint32_t> reach(n, 0);
+  std::vector<std::uint32_t> seen(n, UINT32_MAX);
+  std::uint32_t stamp = 0;
+  // Keeps the faces within one more ring of v than last time.
+  auto keep_around = [&](std::uint32_t v) {
+    Indices layer{v}, next;
+    seen[v] = ++stamp;
+    for (std::uint32_t r = 0, out = ++reach[v]; r < out; ++r, layer.swap(next)) {
+      next.clear();
+      for (std::uint32_t u : layer) {
+        for (std::uint32_t c = ring.offset[u]; c < ring.offset[u + 1]; ++c) {
+          keep[ring.face[c]] = 1;
+          for (const std::uint32_t x : {ring.far_edge[c].first, ring.far_edge[c].second}) {
+            if (seen[x] != stamp) seen[x] = stamp, next.push_back(x);
+          }
+        }
+      }
+    }
+  };
+  for (std::uint32_t v : chunk.keep_around) {
+    if (local_of[v] != UINT32_MAX) keep_around(local_of[v]);
+  }
+  for (std::uint32_t v : vertices) local_of[v] = UINT32_MAX;
+
+  FanClassifier classify;
+  std::vector<FanShape> before(n);
+  for (std::uint32_t v = 0; v < n; ++v) {
+    before[v] = classify(ring, v);
+    if (before[v].fan == Fan::kComplex) keep_around(v);
+  }
+  const Indices piece = pieces(all, n);
+  const auto shape = topology(all, before);
+
+  Indices out;
+  std::vector<FanShape> after(n);
+  chunk.checked = false;
+  for (int attempt = 0; attempt < kChunkTries; ++attempt) {
+    Indices free;
+    out.clear();
+    for (std::size_t f = 0; f < keep.size(); ++f) append_face(keep[f] ? out : free, all, f);
+    chunk.kept = out.size() / 3;
+    const auto target = static_cast<std::size_t>(static_cast<double>(free.size() / 3) * chunk.ratio);
+    Indices simplified(free.size());
+    simplified.resize(meshopt_simplify(simplified.data(), free.data(), free.size(), xyz.data(), n, 3 * sizeof(float),
+                                       target * 3, FLT_MAX, meshopt_SimplifyLockBorder, nullptr));
+    out.insert(out.end(), simplified.begin(), simplified.end());
+    std::vector<char> present(n, 0);
+    for (std::uint32_t v : out) present[piece[v]] = 1;
+    for (std::size_t c = 0; c < all.size(); c += 3) {
+      if (!present[piece[all[c]]]) append_face(out, all, c / 3);
+    }
+
+    const Rings now = rings(out, n);
+    Indices wrong;
+    for (std::uint32_t v = 0; v < n; ++v) {
+      after[v] = classify(now, v);
+      if (before[v].fan != Fan::kComplex && after[v].fan != Fan::kUnused && after[v] != before[v]) wrong.push_back(v);
+    }
+    if (wrong.empty()) {
+      // Somewhere no fan shows, a handle was cut or a piece split: the caller halves the chunk.
+      chunk.checked = topology(out, after) == shape;
+      break;
+    }
+    for (std::uint32_t v : wrong) keep_around(v);
+  }
+  chunk.result.resize(out.size());
+  for (std::size_t c = 0; c < out.size(); ++c) chunk.result[c] = vertices[out[c]];
+}
+
+// Halves `faces` at the median of their centroids along the longest side of their bounds
+// (ties by face number, so the split is the same on every machine).
+std::pair<Indices, Indices> halve(const std::vector<float>& centroid, Indices faces) {
+  float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+  for (std::uint32_t f : faces) {
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], centroid[f * 3 + a]), hi[a] = std::max(hi[a], centroid[f * 3 + a]);
+  }
+  int axis = 0;
+  for (int a = 1; a < 3; ++a) {
+    if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+  }
+  const auto middle = faces.begin() + static_cast<std::ptrdiff_t>(faces.size() / 2);
+  std::nth_element(faces.begin(), middle, faces.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const float ca = centroid[a * 3 + axis], cb = centroid[b * 3 + axis];
+    return ca < cb || (ca == cb && a < b);
+  });
+  return {Indices(faces.begin(), middle), Indices(middle, faces.end())};
+}
+
+// Sums of the three corners, three floats a face.
+std::vector<float> centroids(const Welded& w) {
+  std::vector<float> out(w.faces() * 3);
+  for (std::size_t f = 0; f < w.faces(); ++f) {
+    for (int a = 0; a < 3; ++a) {
+      out[f * 3 + a] = w.xyz[w.indices[f * 3] * 3 + a] + w.xyz[w.indices[f * 3 + 1] * 3 + a] + w.xyz[w.indices[f * 3 + 2] * 3 + a];
+    }
+  }
+  return out;
+}
+
+std::vector<Chunk> make_chunks(const std::vector<float>& centroid, std::size_t chunk_faces) {
+  std::vector<Chunk> chunks;
+  std::vector<Indices> stack(1, Indices(centroid.size() / 3));
+  std::iota(stack[0].begin(), stack[0].end(), 0u);
+  while (!stack.empty()) {
+    Indices faces = std::move(stack.back());
+    stack.pop_back();
+    if (faces.size() <= chunk_faces) {
+      chunks.emplace_back().faces = std::move(faces);
+      continue;
+    }
+    auto [first, second] = halve(centroid, std::move(faces));
+    stack.push_back(std::move(second));
+    stack.push_back(std::move(first));
+  }
+  return chunks;
+}
+
+io::Mesh compact(const Welded& w, const Indices& indices) {
+  std::vector<std::uint32_t> index(w.vertices(), UINT32_MAX);
+  for (std::uint32_t v : indices) index[v] = 0;
+  io::Mesh out;
+  for (std::size_t v = 0; v < w.vertices(); ++v) {
+    if (index[v] == UINT32_MAX) continue;
+    index[v] = static_cast<std::uint32_t>(out.positions.size());
+    out.positions.emplace_back(w.xyz[v * 3], w.xyz[v * 3 + 1], w.xyz[v * 3 + 2]);
+  }
+  out.triangles.resize(indices.size() / 3);
+  for (std::size_t f = 0; f < out.triangles.size(); ++f) {
+    out.triangles[f] = {index[indices[f * 3]], index[indices[f * 3 + 1]], index[indices[f * 3 + 2]]};
+  }
+  return out;
+}
+
+// Edges between vertices of several chunks that the chunks' results together give more than two
+// faces (and the full mesh did not): each chunk kept its own fans, but two of them made the same
+// new edge. Adds the edge's ends to the chunks involved (keep_around) and returns those chunks.
+Indices shared_edge_conflicts(const Welded& w, std::vector<Chunk>& chunks) {
+  // Vertices in more than one chunk.
+  Indices home(w.vertices(), UINT32_MAX);
+  std::vector<char> shared(w.vertices(), 0);
+  for (std::uint32_t i = 0; i < chunks.size(); ++i) {
+    for (std::uint32_t f : chunks[i].faces) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = w.indices[f * 3 + k];
+        if (home[v] == UINT32_MAX) home[v] = i;
+        shared[v] = shared[v] || home[v] != i;
+      }
+    }
+  }
+  struct Use {
+    std::uint64_t edge;
+    std::uint32_t chunk;
+    bool operator<(const Use& o) const { return edge < o.edge || (edge == o.edge && chunk < o.chunk); }
+  };
+  std::vector<Use> uses;
+  std::vector<std::uint64_t> full_uses;
+  auto add = [&](const Indices& indices, std::size_t c, auto&& use) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = indices[c + k], b = indices[c + (k + 1) % 3];
+      if (shared[a] && shared[b]) use(static_cast<std::uint64_t>(std::min(a, b)) << 32 | std::max(a, b));
+    }
+  };
+  for (std::uint32_t i = 0; i < chunks.size(); ++i) {
+    for (std::size_t c = 0; c < chunks[i].result.size(); c += 3) {
+      add(chunks[i].result, c, [&](std::uint64_t e) { uses.push_back({e, i}); });
+    }
+  }
+  for (std::size_t c = 0; c < w.indices.size(); c += 3) add(w.indices, c, [&](std::uint64_t e) { full_uses.push_back(e); });
+  std::sort(uses.begin(), uses.end());
+  std::sort(full_uses.begin(), full_uses.end());
+  Indices redo;
+  for (std::size_t i = 0, j = 0; i < uses.size(); i = j) {
+    while (j < uses.size() && uses[j].edge == uses[i].edge) ++j;
+    const auto [lo, hi] = std::equal_range(full_uses.begin(), full_uses.end(), uses[i].edge);
+    if (j - i <= 2 || hi - lo > 2) continue;
+    for (std::size_t u = i; u < j; ++u) {
+      Chunk& chunk = chunks[uses[u].chunk];
+      chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge >> 32));
+      chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge));
+      redo.push_back(uses[u].chunk);
+    }
+  }
+  sort_unique(redo);
+  return redo;
+}
+
+// Lowers the ratios of the chunks with the most decimated faces so that together they give up
+// `excess` faces (a quarter of a chunk's at most), and returns them to be redone.
+Indices top_up(std::vector<Chunk>& chunks, std::size_t excess) {
+  Indices order(chunks.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto decimated = [&](std::uint32_t i) { return chunks[i].result.size() / 3 - chunks[i].kept; };
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return decimated(a) > decimated(b) || (decimated(a) == decimated(b) && a < b);
+  });
+  Indices redo;
+  for (std::uint32_t i : order) {
+    const std::size_t cut = std::min(excess, decimated(i) / 4);
+    if (cut == 0) break;
+    chunks[i].ratio *= static_cast<double>(decimated(i) - cut) / static_cast<double>(decimated(i));
+    excess -= cut;
+    redo.push_back(i);
+  }
+  std::sort(redo.begin(), redo.end());
+  return redo;
+}
+
+std::size_t faces_of(const std::vector<Chunk>& chunks) {
+  std::size_t faces = 0;
+  for (const Chunk& chunk : chunks) faces += chunk.result.size() / 3;
+  return faces;
+}
+
+// Top-up rounds when faces kept as they are leave the chunks over the budget.
+constexpr int kTopUps = 4;
+
+// Faces a chunk starts with. Its border is locked, and a border of b vertices around F faces
+// (b ~ 4 sqrt(F / 2)) must stay a small share of the F / 2 * ratio vertices it keeps, or the
+// inside is stretched into slivers between a dense border and a sparse middle that cut through
+// curved surfaces: a quarter at most, F >= 512 / ratio^2. At the render budget (ratio 0.44) that
+// is kChunkFaces; at 5 % it is the whole of most meshes.
+std::size_t chunk_faces_for(double ratio) {
+  const double wanted = 512.0 / std::max(ratio * ratio, 1e-12);
+  return wanted > 1e9 ? std::size_t{1000000000} : std::max(kChunkFaces, static_cast<std::size_t>(wanted));
+}
+
+}  // namespace
 
 io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
   if (mesh.triangles.size() <= max_faces) {
@@ -19,41 +474,57 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
     copy.normals.clear();
     return copy;
   }
-  using Kernel = CGAL::Simple_cartesian<double>;
-  using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
-  namespace SMS = CGAL::Surface_mesh_simplification;
-  Surface surface;
-  std::vector<Surface::Vertex_index> vertex(mesh.positions.size());
-  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    vertex[i] = surface.add_vertex(Kernel::Point_3(mesh.positions[i].x, mesh.positions[i].y, mesh.positions[i].z));
-  }
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const auto& t = mesh.triangles[f];
-    if (surface.add_face(vertex[t[0]], vertex[t[1]], vertex[t[2]]) == Surface::null_face()) {
-      throw RuntimeError("cannot decimate: face " + std::to_string(f) + " makes the mesh non-manifold");
-    }
-  }
-  // A closed triangle mesh has three edges for every two faces.
-  SMS::Count_stop_predicate<Surface> stop(max_faces * 3 / 2);
-  // Lindstrom-Turk cost and placement, CGAL's default (Garland-Heckbert would need Eigen), with
-  // collapses refused where a face would flip: on thin twigs the bare placement can throw a
-  // vertex far off the surface.
-  SMS::Bounded_normal_change_placement<SMS::LindstromTurk_placement<Surface>> placement;
-  SMS::edge_collapse(surface, stop, CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Surface>()).get_placement(placement));
-  surface.collect_garbage();
+  const Welded full = weld(mesh);
+  const std::vector<float> centroid = centroids(full);
+  const double ratio = static_cast<double>(max_faces) / static_cast<double>(full.faces());
+  std::vector<Chunk> chunks = make_chunks(centroid, chunk_faces_for(ratio));
+  for (Chunk& chunk : chunks) chunk.ratio = ratio;
 
-  io::Mesh out;
-  out.positions.reserve(surface.number_of_vertices());
-  for (Surface::Vertex_index v : surface.vertices()) {
-    const auto& p = surface.point(v);
-    out.positions.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  Progress progress("decimate", full.faces());
+  std::atomic<std::uint64_t> done{0};
+  tbb::enumerable_thread_specific<Indices> scratch(Indices(full.vertices(), UINT32_MAX));
+  Indices todo(chunks.size());
+  std::iota(todo.begin(), todo.end(), 0u);
+  for (int top_ups = 0; !todo.empty();) {
+    tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t i) {
+      Chunk& chunk = chunks[todo[i]];
+      decimate_chunk(full, chunk, scratch.local());
+      const bool count = chunk.checked && !chunk.counted;
+      chunk.counted = chunk.counted || count;
+      progress.update(done += count ? chunk.faces.size() : 0);
+    });
+    // A chunk that failed without showing where is halved and both halves redone, down to
+    // kSmallestChunk faces; a chunk that small keeps its faces as they are.
+    Indices next;
+    for (std::uint32_t i : todo) {
+      if (chunks[i].checked) continue;
+      if (chunks[i].faces.size() < 2 * kSmallestChunk) {
+        chunks[i].result.clear();
+        for (std::uint32_t f : chunks[i].faces) append_face(chunks[i].result, full.indices, f);
+        chunks[i].kept = chunks[i].faces.size();
+        chunks[i].checked = true;
+        continue;
+      }
+      auto [first, second] = halve(centroid, std::move(chunks[i].faces));
+      chunks[i].faces = std::move(first);
+      Chunk other = chunks[i];
+      other.faces = std::move(second);
+      chunks.push_back(std::move(other));
+      next.push_back(i);
+      next.push_back(static_cast<std::uint32_t>(chunks.size() - 1));
+    }
+    if (next.empty()) next = shared_edge_conflicts(full, chunks);
+    const std::size_t faces = faces_of(chunks);
+    if (next.empty() && faces > max_faces && top_ups++ < kTopUps) next = top_up(chunks, faces - max_faces);
+    todo = std::move(next);
   }
-  out.triangles.reserve(surface.number_of_faces());
-  for (Surface::Face_index f : surface.faces()) {
-    io::Triangle t{};
-    int k = 0;
-    for (Surface::Vertex_index v : CGAL::vertices_around_face(surface.halfedge(f), surface)) t[k++] = static_cast<std::uint32_t>(v.idx());
-    out.triangles.push_back(t);
+  Indices result;
+  for (const Chunk& chunk : chunks) result.insert(result.end(), chunk.result.begin(), chunk.result.end());
+  io::Mesh out = compact(full, result);
+  progress.finish(std::to_string(out.triangles.size()) + " faces");
+  if (out.triangles.size() > max_faces) {
+    log_warning("decimate: " + std::to_string(out.triangles.size()) + " faces remain over the budget of " +
+                std::to_string(max_faces) + ": no more can go without tearing the surface");
   }
   return out;
 }
