@@ -13,11 +13,13 @@
 #include <meshoptimizer.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cfloat>
 #include <cstdint>
+#include <memory>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -339,21 +341,27 @@ std::vector<float> centroids(const Welded& w) {
   return out;
 }
 
-std::vector<Chunk> make_chunks(const std::vector<float>& centroid, std::size_t chunk_faces) {
-  std::vector<Chunk> chunks;
-  std::vector<Indices> stack(1, Indices(centroid.size() / 3));
-  std::iota(stack[0].begin(), stack[0].end(), 0u);
-  while (!stack.empty()) {
-    Indices faces = std::move(stack.back());
-    stack.pop_back();
-    if (faces.size() <= chunk_faces) {
-      chunks.emplace_back().faces = std::move(faces);
-      continue;
-    }
-    auto [first, second] = halve(centroid, std::move(faces));
-    stack.push_back(std::move(second));
-    stack.push_back(std::move(first));
+// Halves until every part has at most `chunk_faces` faces, both halves at once; parts come out in
+// the same order on any number of threads. The depth is the log of the face count.
+void split(const std::vector<float>& centroid, Indices faces, std::size_t chunk_faces, std::vector<Indices>& out) {
+  if (faces.size() <= chunk_faces) {
+    out.push_back(std::move(faces));
+    return;
   }
+  auto [first, second] = halve(centroid, std::move(faces));
+  std::vector<Indices> later;
+  tbb::parallel_invoke([&] { split(centroid, std::move(first), chunk_faces, out); },
+                       [&] { split(centroid, std::move(second), chunk_faces, later); });
+  for (Indices& part : later) out.push_back(std::move(part));
+}
+
+std::vector<Chunk> make_chunks(const std::vector<float>& centroid, std::size_t chunk_faces) {
+  Indices all(centroid.size() / 3);
+  std::iota(all.begin(), all.end(), 0u);
+  std::vector<Indices> parts;
+  split(centroid, std::move(all), chunk_faces, parts);
+  std::vector<Chunk> chunks(parts.size());
+  for (std::size_t i = 0; i < parts.size(); ++i) chunks[i].faces = std::move(parts[i]);
   return chunks;
 }
 
@@ -375,56 +383,68 @@ io::Mesh compact(const Welded& w, const Indices& indices) {
 
 // Edges between vertices of several chunks that the chunks' results together give more than two
 // faces (and the full mesh did not): each chunk kept its own fans, but two of them made the same
-// new edge. Adds the edge's ends to the chunks involved (keep_around) and returns those chunks.
-Indices shared_edge_conflicts(const Welded& w, std::vector<Chunk>& chunks) {
-  // Vertices in more than one chunk.
-  Indices home(w.vertices(), UINT32_MAX);
-  std::vector<char> shared(w.vertices(), 0);
-  for (std::uint32_t i = 0; i < chunks.size(); ++i) {
-    for (std::uint32_t f : chunks[i].faces) {
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = w.indices[f * 3 + k];
-        if (home[v] == UINT32_MAX) home[v] = i;
-        shared[v] = shared[v] || home[v] != i;
+// new edge. Vertices on chunk borders and the full mesh's edges between them are found once.
+class SharedEdges {
+ public:
+  SharedEdges(const Welded& w, const std::vector<Chunk>& chunks) : shared_(w.vertices(), 0) {
+    Indices home(w.vertices(), UINT32_MAX);
+    for (std::uint32_t i = 0; i < chunks.size(); ++i) {
+      for (std::uint32_t f : chunks[i].faces) {
+        for (int k = 0; k < 3; ++k) {
+          const std::uint32_t v = w.indices[f * 3 + k];
+          if (home[v] == UINT32_MAX) home[v] = i;
+          shared_[v] = shared_[v] || home[v] != i;
+        }
       }
     }
+    for (std::size_t c = 0; c < w.indices.size(); c += 3) each_edge(w.indices, c, [&](std::uint64_t e) { full_uses_.push_back(e); });
+    std::sort(full_uses_.begin(), full_uses_.end());
   }
-  struct Use {
-    std::uint64_t edge;
-    std::uint32_t chunk;
-    bool operator<(const Use& o) const { return edge < o.edge || (edge == o.edge && chunk < o.chunk); }
-  };
-  std::vector<Use> uses;
-  std::vector<std::uint64_t> full_uses;
-  auto add = [&](const Indices& indices, std::size_t c, auto&& use) {
+
+  // Adds the ends of each such edge to the chunks involved (keep_around) and returns those chunks.
+  // Halving a chunk later only puts more vertices on borders, never fewer, so vertices shared at
+  // the start are the ones to watch: a halved chunk's halves keep their own border locked.
+  Indices conflicts(std::vector<Chunk>& chunks) const {
+    struct Use {
+      std::uint64_t edge;
+      std::uint32_t chunk;
+      bool operator<(const Use& o) const { return edge < o.edge || (edge == o.edge && chunk < o.chunk); }
+    };
+    std::vector<Use> uses;
+    for (std::uint32_t i = 0; i < chunks.size(); ++i) {
+      for (std::size_t c = 0; c < chunks[i].result.size(); c += 3) {
+        each_edge(chunks[i].result, c, [&](std::uint64_t e) { uses.push_back({e, i}); });
+      }
+    }
+    std::sort(uses.begin(), uses.end());
+    Indices redo;
+    for (std::size_t i = 0, j = 0; i < uses.size(); i = j) {
+      while (j < uses.size() && uses[j].edge == uses[i].edge) ++j;
+      const auto [lo, hi] = std::equal_range(full_uses_.begin(), full_uses_.end(), uses[i].edge);
+      if (j - i <= 2 || hi - lo > 2) continue;
+      for (std::size_t u = i; u < j; ++u) {
+        Chunk& chunk = chunks[uses[u].chunk];
+        chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge >> 32));
+        chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge));
+        redo.push_back(uses[u].chunk);
+      }
+    }
+    sort_unique(redo);
+    return redo;
+  }
+
+ private:
+  template <class Use>
+  void each_edge(const Indices& indices, std::size_t c, Use&& use) const {
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = indices[c + k], b = indices[c + (k + 1) % 3];
-      if (shared[a] && shared[b]) use(static_cast<std::uint64_t>(std::min(a, b)) << 32 | std::max(a, b));
-    }
-  };
-  for (std::uint32_t i = 0; i < chunks.size(); ++i) {
-    for (std::size_t c = 0; c < chunks[i].result.size(); c += 3) {
-      add(chunks[i].result, c, [&](std::uint64_t e) { uses.push_back({e, i}); });
+      if (shared_[a] && shared_[b]) use(static_cast<std::uint64_t>(std::min(a, b)) << 32 | std::max(a, b));
     }
   }
-  for (std::size_t c = 0; c < w.indices.size(); c += 3) add(w.indices, c, [&](std::uint64_t e) { full_uses.push_back(e); });
-  std::sort(uses.begin(), uses.end());
-  std::sort(full_uses.begin(), full_uses.end());
-  Indices redo;
-  for (std::size_t i = 0, j = 0; i < uses.size(); i = j) {
-    while (j < uses.size() && uses[j].edge == uses[i].edge) ++j;
-    const auto [lo, hi] = std::equal_range(full_uses.begin(), full_uses.end(), uses[i].edge);
-    if (j - i <= 2 || hi - lo > 2) continue;
-    for (std::size_t u = i; u < j; ++u) {
-      Chunk& chunk = chunks[uses[u].chunk];
-      chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge >> 32));
-      chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge));
-      redo.push_back(uses[u].chunk);
-    }
-  }
-  sort_unique(redo);
-  return redo;
-}
+
+  std::vector<char> shared_;
+  std::vector<std::uint64_t> full_uses_;
+};
 
 // Lowers the ratios of the chunks with the most decimated faces so that together they give up
 // `excess` faces (a quarter of a chunk's at most), and returns them to be redone.
@@ -479,6 +499,7 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
   const double ratio = static_cast<double>(max_faces) / static_cast<double>(full.faces());
   std::vector<Chunk> chunks = make_chunks(centroid, chunk_faces_for(ratio));
   for (Chunk& chunk : chunks) chunk.ratio = ratio;
+  auto shared = std::make_unique<SharedEdges>(full, chunks);
 
   Progress progress("decimate", full.faces());
   std::atomic<std::uint64_t> done{0};
@@ -513,7 +534,8 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
       next.push_back(i);
       next.push_back(static_cast<std::uint32_t>(chunks.size() - 1));
     }
-    if (next.empty()) next = shared_edge_conflicts(full, chunks);
+    if (!next.empty()) shared = std::make_unique<SharedEdges>(full, chunks);  // halves have new borders
+    if (next.empty()) next = shared->conflicts(chunks);
     const std::size_t faces = faces_of(chunks);
     if (next.empty() && faces > max_faces && top_ups++ < kTopUps) next = top_up(chunks, faces - max_faces);
     todo = std::move(next);
