@@ -74,4 +74,12 @@ void CookContext::fail(const std::string& message, const std::string& param) con
   throw NodeError(where.prefix() + message);
 }
 
+bool CookContext::range_bounds(Vec3d& lo, Vec3d& hi) const {
+  if (!range_given_) {
+    throw std::logic_error("node type " + spec_.type + " reads its inputs' bounds over the frame range without NodeSpec::range_inputs");
+  }
+  lo = range_lo_, hi = range_hi_;
+  return range_valid_;
+}
+
 }  // namespace scatree::graph

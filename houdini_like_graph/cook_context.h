@@ -85,6 +85,12 @@ class CookContext {
   int frame_start() const;                // needs kUsesFrameRange
   int frame_end() const;                  // needs kUsesFrameRange
   const std::string& graph_hash() const;  // needs kUsesGraphHash
+  // The union of the inputs' bounds over every frame of the graph's range; false when nothing has
+  // any. Only for a node whose NodeSpec::range_inputs holds for its parameters.
+  bool range_bounds(Vec3d& lo, Vec3d& hi) const;
+  void set_range_bounds(bool valid, const Vec3d& lo, const Vec3d& hi) {
+    range_given_ = true, range_valid_ = valid, range_lo_ = lo, range_hi_ = hi;
+  }
   // Whether this run carries out deferred work: a cook-only or sheets-only run drops it.
   bool renders() const { return shared_->renders; }
   // Whether outputs that are up to date are made again (--force).
@@ -123,6 +129,8 @@ class CookContext {
   std::vector<std::filesystem::path> files_;
   RunShared own_;
   RunShared* shared_ = &own_;
+  bool range_given_ = false, range_valid_ = false;
+  Vec3d range_lo_{0.0}, range_hi_{0.0};
 };
 
 // An error raised through CookContext::fail: its message is already complete.

@@ -56,6 +56,16 @@ nlohmann::json MeshData::summary() const {
 
 void MeshData::save(std::ostream& out) const { io::write_mesh_binary(mesh_, out); }
 
+bool MeshData::bounds(Vec3d& lo, Vec3d& hi) const {
+  if (mesh_.positions.empty()) return false;
+  lo = Vec3d(mesh_.positions.front()), hi = lo;
+  for (const Vec3f& p : mesh_.positions) {
+    lo = Vec3d(std::min(lo.x, double(p.x)), std::min(lo.y, double(p.y)), std::min(lo.z, double(p.z)));
+    hi = Vec3d(std::max(hi.x, double(p.x)), std::max(hi.y, double(p.y)), std::max(hi.z, double(p.z)));
+  }
+  return true;
+}
+
 nlohmann::json LevelSetData::summary() const {
   nlohmann::json out = details_;
   out["active_voxels"] = level_set_.active_voxels();

@@ -29,6 +29,12 @@ class Data {
   // The `output` object of a report entry.
   virtual nlohmann::json summary() const = 0;
   virtual void save(std::ostream& out) const = 0;
+  // The axis-aligned bounds of what it holds, in world units; false when it has none (empty, or
+  // not geometry).
+  virtual bool bounds(Vec3d& lo, Vec3d& hi) const {
+    (void)lo, (void)hi;
+    return false;
+  }
 };
 
 using DataPtr = std::shared_ptr<const Data>;
@@ -43,6 +49,7 @@ class MeshData : public Data {
   DataKind kind() const override { return DataKind::kMesh; }
   nlohmann::json summary() const override;
   void save(std::ostream& out) const override;
+  bool bounds(Vec3d& lo, Vec3d& hi) const override;
 
  private:
   io::Mesh mesh_;

@@ -29,6 +29,7 @@ struct Evaluator::Instance {
   int frame = 0;
   json params;
   std::vector<Instance*> inputs;  // the selected connections, in port order
+  std::vector<Instance*> range_inputs;  // NodeSpec::range_inputs: the same at every frame of the range
   bool resolved = false;
   Hash128 hash;
   bool hashed = false;
@@ -76,6 +77,7 @@ void Evaluator::plan() {
   const int frame_start = graph_.has_frames ? graph_.frame_start : frames_.front();
   const int frame_end = graph_.has_frames ? graph_.frame_end : frames_.back();
   resolver_ = std::make_unique<ParamResolver>(graph_, frame_start, frame_end);
+  range_start_ = frame_start, range_end_ = frame_end;
   for (int frame : frames_) {
     for (const GraphNode* node : outputs_) instantiate(*node, frame);
   }
@@ -129,7 +131,7 @@ void Evaluator::check_outputs() {
 }
 
 Evaluator::Instance& Evaluator::instantiate(const GraphNode& root, int frame) {
-  auto placeholder = [&](const GraphNode& node) -> Instance& {
+  auto placeholder = [&](const GraphNode& node, int frame) -> Instance& {
     auto& slot = instances_[{node.name, frame}];
     if (!slot) {
       if (instances_.size() > kMaxInstances) {
@@ -143,7 +145,7 @@ Evaluator::Instance& Evaluator::instantiate(const GraphNode& root, int frame) {
     }
     return *slot;
   };
-  Instance& top = placeholder(root);
+  Instance& top = placeholder(root, frame);
   std::vector<Instance*> stack = {&top};
   while (!stack.empty()) {
     Instance& instance = *stack.back();
@@ -162,9 +164,18 @@ Evaluator::Instance& Evaluator::instantiate(const GraphNode& root, int frame) {
       for (std::size_t i = 0; i < node.inputs.size(); ++i) selected.push_back(i);
     }
     for (std::size_t i : selected) {
-      Instance& input = placeholder(*graph_.find(node.inputs[i].upstream));
+      Instance& input = placeholder(*graph_.find(node.inputs[i].upstream), instance.frame);
       instance.inputs.push_back(&input);
       if (!input.resolved) stack.push_back(&input);
+    }
+    if (node.spec->range_inputs && node.spec->range_inputs(instance.params)) {
+      for (int g = range_start_; g <= range_end_; ++g) {
+        for (std::size_t i : selected) {
+          Instance& input = placeholder(*graph_.find(node.inputs[i].upstream), g);
+          instance.range_inputs.push_back(&input);
+          if (!input.resolved) stack.push_back(&input);
+        }
+      }
     }
   }
   return top;
@@ -215,6 +226,10 @@ Hash128 Evaluator::hash_one(const Instance& instance) const {
   }
   if (uses & kUsesGraphHash) hasher.add(shared_.graph_hash);
   for (const Instance* input : instance.inputs) hasher.add(input->hash);
+  if (!instance.range_inputs.empty()) {
+    hasher.add(std::string_view("range inputs"));
+    for (const Instance* input : instance.range_inputs) hasher.add(input->hash);
+  }
   return hasher.digest();
 }
 
@@ -227,10 +242,12 @@ const Hash128& Evaluator::hash(Instance& root) {
       continue;
     }
     bool ready = true;
-    for (Instance* input : instance->inputs) {
-      if (!input->hashed) {
-        stack.push_back(input);
-        ready = false;
+    for (const auto* list : {&instance->inputs, &instance->range_inputs}) {
+      for (Instance* input : *list) {
+        if (!input->hashed) {
+          stack.push_back(input);
+          ready = false;
+        }
       }
     }
     if (!ready) continue;
@@ -282,6 +299,10 @@ void Evaluator::cook_one(Instance& instance) {
   const Where where = graph_.where(node);
   CookContext context(spec, node.name, instance.frame, instance.params, std::move(inputs), where, options_.limits);
   context.share(&shared_);
+  if (!instance.range_inputs.empty()) {
+    const RangeBounds range = bounds_over_range(instance);
+    context.set_range_bounds(range.valid, range.lo, range.hi);
+  }
   const auto start = std::chrono::steady_clock::now();
   DataPtr data;
   try {
@@ -315,6 +336,28 @@ void Evaluator::cook_one(Instance& instance) {
     }
   }
   results_[instance.hash] = data;
+}
+
+Evaluator::RangeBounds Evaluator::bounds_over_range(Instance& instance) {
+  Hasher key;
+  for (const Instance* input : instance.range_inputs) key.add(input->hash);
+  const Hash128 id = key.digest();
+  if (auto found = range_bounds_.find(id); found != range_bounds_.end()) return found->second;
+  // Each frame's inputs are cooked (or read from the caches), measured and let go before the next,
+  // so a range of animated trees costs the time to cook them, not the memory to hold them.
+  RangeBounds range;
+  for (Instance* input : instance.range_inputs) {
+    const DataPtr data = cook(*input);
+    Vec3d lo, hi;
+    if (data->bounds(lo, hi)) {
+      if (!range.valid) range.lo = lo, range.hi = hi;
+      range.lo = Vec3d(std::min(range.lo.x, lo.x), std::min(range.lo.y, lo.y), std::min(range.lo.z, lo.z));
+      range.hi = Vec3d(std::max(range.hi.x, hi.x), std::max(range.hi.y, hi.y), std::max(range.hi.z, hi.z));
+      range.valid = true;
+    }
+    for (auto it = results_.begin(); it != results_.end();) it = last_use_.count(it->first) ? std::next(it) : results_.erase(it);
+  }
+  return range_bounds_[id] = range;
 }
 
 DataPtr Evaluator::cook(Instance& root) {
@@ -408,7 +451,8 @@ json Evaluator::run() {
     for (const GraphNode* node : outputs_) cook(*instances_.at({node->name, frames_[f]}));
     // Results no later frame needs are released; outputs named with --node stay for result_of().
     for (auto it = results_.begin(); it != results_.end();) {
-      const bool kept = last_use_.at(it->first) > f || (!options_.outputs.empty() && f + 1 == frames_.size());
+      const auto use = last_use_.find(it->first);  // results cooked only for their bounds have none
+      const bool kept = (use != last_use_.end() && use->second > f) || (!options_.outputs.empty() && f + 1 == frames_.size());
       it = kept ? std::next(it) : results_.erase(it);
     }
   }

@@ -87,6 +87,13 @@ class Evaluator {
   std::map<std::pair<std::string, int>, std::unique_ptr<Instance>> instances_;
   std::map<Hash128, DataPtr> results_;
   std::map<Hash128, std::size_t> last_use_;  // index into frames_ of the last frame needing it
+  struct RangeBounds {
+    bool valid = false;
+    Vec3d lo{0.0}, hi{0.0};
+  };
+  std::map<Hash128, RangeBounds> range_bounds_;  // by the key of a node's range inputs
+  RangeBounds bounds_over_range(Instance& instance);
+  int range_start_ = 1, range_end_ = 1;
   ProtectedInputs inputs_;  // the graph file and every input file, while this run lives
   std::unique_ptr<ParamResolver> resolver_;
   std::unique_ptr<DiskCache> cache_;

@@ -100,6 +100,11 @@ using CheckParams = std::function<void(const nlohmann::json& params)>;
 // by `switch` so that only the chosen branch cooks. Throws a message string for bad selections.
 using SelectInputs = std::function<std::vector<std::size_t>(const nlohmann::json& params,
                                                             std::size_t connected)>;
+// Whether a node, given its resolved parameters, reads the bounds of its inputs over the graph's
+// whole frame range (rop_povray's framing: range). The evaluator then also cooks the inputs at
+// every frame of the range, keys the node on all of them, and hands it their union
+// (CookContext::range_bounds); those results are dropped as soon as their bounds are taken.
+using RangeInputs = std::function<bool(const nlohmann::json& params)>;
 
 struct NodeSpec {
   std::string type;
@@ -113,6 +118,7 @@ struct NodeSpec {
   bool disk_cache = true;   // false for pass-through nodes whose result is already cached upstream
   CookFunction cook;
   SelectInputs select_inputs;
+  RangeInputs range_inputs;
   CheckParams check_params;  // runs at planning time, before anything cooks
 
   NodeSpec(std::string type_name, std::string doc_text) : type(std::move(type_name)), doc(std::move(doc_text)) {}

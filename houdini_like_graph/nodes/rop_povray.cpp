@@ -66,12 +66,15 @@ NodeSpec declare_rop_povray() {
       .param(param::integer("seed", 0, "the seed recorded in the EXR header (scatree:seed); give it $SEED").at_least(0)
                  .at_most(2147483647));
   orbit_params(spec);
-  spec.param(param::choice("framing", "auto", {"auto", "box", "sphere"},
-                           "auto: the camera fits the frame's bounding box (its corners within 92% of the frame); box: it fits "
-                           "box_min..box_max on every frame, for trees that change over a shot; sphere: the bounding "
-                           "sphere with a margin (the framing of earlier versions)"))
+  spec.param(param::choice("framing", "auto", {"auto", "range", "box", "sphere"},
+                           "auto: the camera fits the frame's bounding box (its corners within 92% of the frame); range: it "
+                           "fits the union of the bounding boxes over the graph's whole frame range, the same on every "
+                           "frame, for trees that change over a shot (every frame's geometry is cooked to measure it, "
+                           "also when a farm task renders one frame); box: it fits box_min..box_max; sphere: the "
+                           "bounding sphere with a margin (the framing of earlier versions)"))
       .param(param::vec3("box_min", {-1, 0, -1}, "framing box: lower corner").at_least(-1e6).at_most(1e6).in("world units"))
       .param(param::vec3("box_max", {1, 2, 1}, "framing box: upper corner").at_least(-1e6).at_most(1e6).in("world units"));
+  spec.range_inputs = [](const nlohmann::json& p) { return p.value("framing", "auto") == "range"; };
   spec.check_params = [](const nlohmann::json& p) {
     for (int axis = 0; axis < 3; ++axis) {
       if (p["framing"] == "box" && !(p["box_min"][axis].get<double>() < p["box_max"][axis].get<double>())) {
@@ -106,6 +109,7 @@ NodeSpec declare_rop_povray() {
     if (!render::bounding_box({&bark, leaves}, lo, hi)) c.fail("nothing to frame: the meshes are empty");
     const std::string framing = c.text("framing");
     if (framing == "box") lo = c.vec3("box_min"), hi = c.vec3("box_max");
+    if (framing == "range" && !c.range_bounds(lo, hi)) c.fail("nothing to frame: the meshes are empty on every frame");
     render::bounding_sphere({&bark, leaves}, scene.centre, scene.radius);
     const std::string ground = c.text("ground");
     scene.ground = ground != "none";
@@ -115,7 +119,8 @@ NodeSpec declare_rop_povray() {
     scene.camera = framing == "sphere"
                        ? render::orbit_camera(orbit, scene.centre, scene.radius, c.frame(), c.frame_start(), c.frame_end(),
                                               scene.width, scene.height)
-                       : render::framed_camera(orbit, lo, hi, c.frame(), c.frame_start(), c.frame_end(), scene.width, scene.height);
+                       : render::framed_camera(orbit, lo, hi, c.frame(), c.frame_start(), c.frame_end(), scene.width, scene.height, 0.92,
+                                               framing == "range" || framing == "box");
 
     render::ExrHeader header;
     header.strings["scatree:graph"] = c.graph_hash();

@@ -141,8 +141,12 @@ namespace {
 const Vec3d kKeyDirection = Vec3d(0.6, 1.0, 0.5).normalized();
 }  // namespace
 
-Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
-                     int height, double fill) {
+namespace {
+
+// The distance from the box's centre at which the camera of `frame` sees every corner of the box
+// within `fill` of the frame's half-width and half-height.
+double fit_distance(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
+                    int height, double fill, double& horizontal_fov) {
   const Vec3d centre = (lo + hi) * 0.5;
   const double radius = std::max((hi - lo).length() * 0.5, 1e-6);
   // Start from the bounding sphere's distance (always far enough), then move in while every
@@ -150,6 +154,7 @@ Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int f
   Orbit sphere = orbit;
   sphere.margin = 1.0;
   Camera far = orbit_camera(sphere, centre, radius, frame, first, last, width, height);
+  horizontal_fov = far.horizontal_fov;
   const Vec3d back = (far.position - centre).normalized();
   const Vec3d right = (Vec3d(0, 1, 0) % back).normalized();
   const Vec3d up = back % right;
@@ -171,12 +176,32 @@ Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int f
     const double mid = 0.5 * (near + farthest);
     (fits(mid) ? farthest : near) = mid;
   }
+  return farthest;
+}
+
+}  // namespace
+
+Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
+                     int height, double fill, bool steady) {
+  double hfov = 0;
+  double distance = fit_distance(orbit, lo, hi, frame, first, last, width, height, fill, hfov);
+  if (steady) {
+    // One distance for the whole orbit: the farthest any of up to 361 evenly spread frames needs
+    // (every frame of a shorter range), so the camera never zooms as it turns.
+    const long long count = static_cast<long long>(last) - first + 1;
+    const long long samples = std::min<long long>(count, 361);
+    for (long long i = 0; i < samples; ++i) {
+      const int f = samples == 1 ? first : static_cast<int>(first + (count - 1) * i / (samples - 1));
+      double unused = 0;
+      distance = std::max(distance, fit_distance(orbit, lo, hi, f, first, last, width, height, fill, unused));
+    }
+  }
   Orbit placed = orbit;
   placed.margin = 1.0;
-  // orbit_camera puts the eye at radius / sin(fov / 2); give it the radius that lands at `farthest`.
-  const double hfov = far.horizontal_fov * kPi / 180.0;
-  const double vfov = 2.0 * std::atan(std::tan(hfov / 2) * height / width);
-  return orbit_camera(placed, centre, farthest * std::sin(std::min(hfov, vfov) / 2), frame, first, last, width, height);
+  // orbit_camera puts the eye at radius / sin(fov / 2); give it the radius that lands at `distance`.
+  const double h = hfov * kPi / 180.0;
+  const double vfov = 2.0 * std::atan(std::tan(h / 2) * height / width);
+  return orbit_camera(placed, (lo + hi) * 0.5, distance * std::sin(std::min(h, vfov) / 2), frame, first, last, width, height);
 }
 
 double ground_disc_radius(const Vec3d& lo, const Vec3d& hi, double ground_y) {

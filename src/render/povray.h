@@ -43,9 +43,11 @@ bool bounding_box(const std::vector<const io::Mesh*>& meshes, Vec3d& lo, Vec3d& 
 
 // The orbit camera for `frame`, looking at the box's centre from as close as keeps every corner
 // of the box inside `fill` of the frame's half width and half height (0.92: the box spans about
-// 92% of the frame along its tighter side). The orbit's margin is not used.
+// 92% of the frame along its tighter side). The orbit's margin is not used. `steady` keeps one
+// distance over the whole orbit (the farthest any frame of first..last needs), so that a fixed
+// box is seen from the same distance as the camera turns.
 Camera framed_camera(const Orbit& orbit, const Vec3d& lo, const Vec3d& hi, int frame, int first, int last, int width,
-                     int height, double fill = 0.92);
+                     int height, double fill = 0.92, bool steady = false);
 
 // The radius of a ground disc at height `ground_y`, centred under the box, that holds the box's
 // footprint and its shadow from the key light, with room for the disc's faded rim.

@@ -139,3 +139,64 @@ TEST_F(FinalFrames, CtrlCStopsPovrayAndLeavesNothingBehind) {
   for (const auto& entry : fs::directory_iterator(dir_ / "out")) left.push_back(entry.path().filename().string());
   EXPECT_TRUE(left.empty()) << left.front();
 }
+
+// A ball that grows over frames 1-3, framed per frame (auto) or once for the range.
+class Framing : public FinalFrames {
+ protected:
+  void growing_graph(const std::string& framing) {
+    test::write_text(dir_ / "g.json", R"({
+  "format": "scatree-graph/1",
+  "frames": [1, 3],
+  "nodes": {
+    "ball": {"type": "sphere", "params": {"center": [0, 1, 0], "radius": {"expr": "0.2 + 0.2 * $F"}, "voxel_size": 0.04}},
+    "mesh": {"type": "convert_vdb", "inputs": ["ball"]},
+    "turntable": {"type": "rop_povray", "inputs": ["mesh"],
+                  "params": {"path": "out/t.$F4.exr", "resolution": [48, 27], "ground": "none", "framing": ")" + framing + R"("}}
+  }
+}
+)");
+  }
+  struct Camera {
+    Vec3d position, look_at;
+    double fov = 0;
+  };
+  Camera camera(int frame) const {
+    render::ExrHeader header;
+    char name[32];
+    std::snprintf(name, sizeof(name), "t.%04d.exr", frame);
+    EXPECT_TRUE(render::read_exr_header(dir_ / "out" / name, header)) << name;
+    const json j = json::parse(header.strings["scatree:camera"]);
+    Camera c;
+    c.position = Vec3d(j["position"][0], j["position"][1], j["position"][2]);
+    c.look_at = Vec3d(j["look_at"][0], j["look_at"][1], j["look_at"][2]);
+    c.fov = j["horizontal_fov"];
+    return c;
+  }
+};
+
+TEST_F(Framing, RangeFramesTheWholeShotAlikeAndAFarmTaskAgrees) {
+  growing_graph("auto");
+  run({});
+  const double auto_first = (camera(1).position - camera(1).look_at).length();
+  const double auto_last = (camera(3).position - camera(3).look_at).length();
+  EXPECT_GT(auto_last, auto_first * 1.3) << "auto follows the growing ball";
+
+  growing_graph("range");
+  run({});
+  std::vector<Camera> cameras;
+  for (int f = 1; f <= 3; ++f) cameras.push_back(camera(f));
+  for (const Camera& c : cameras) {
+    EXPECT_NEAR((c.look_at - cameras[2].look_at).length(), 0.0, 1e-6);
+    EXPECT_NEAR((c.position - c.look_at).length(), (cameras[2].position - cameras[2].look_at).length(), 1e-6);
+    EXPECT_EQ(c.fov, cameras[2].fov);
+  }
+  // The range's framing is at least as far as the last frame's own, the largest ball needs.
+  EXPECT_GE((cameras[2].position - cameras[2].look_at).length(), auto_last * (1 - 1e-9));
+
+  // A farm task that renders frame 1 alone frames it as the whole run did.
+  fs::remove_all(dir_ / "out");
+  run({"--frame", "1"});
+  const Camera alone = camera(1);
+  EXPECT_NEAR((alone.position - cameras[0].position).length(), 0.0, 1e-6);
+  EXPECT_NEAR((alone.look_at - cameras[0].look_at).length(), 0.0, 1e-6);
+}
