@@ -309,12 +309,13 @@ std::string frame_scene_text(const FrameScene& s) {
     const bool final_quality = s.quality == "final";
     char buffer[512];
     out << "#version 3.7;\n";
-    // Radiosity without jitter-dependent sampling differences between runs: fixed counts.
+    // Radiosity without jitter-dependent sampling differences between runs: fixed counts. The
+    // presets come from tests/bench/povray/study.py (one bounce: recursion 2 costs about seven
+    // times the radiosity time for about 1% more light).
     std::snprintf(buffer, sizeof(buffer),
                   "global_settings { assumed_gamma 1.0 max_trace_level 8\n radiosity { count %d error_bound %.3g recursion_limit %d "
                   "pretrace_start 0.08 pretrace_end %.3g nearest_count %d low_error_factor 0.5 } }\n",
-                  final_quality ? 400 : 40, final_quality ? 0.4 : 1.6, final_quality ? 2 : 1, final_quality ? 0.005 : 0.04,
-                  final_quality ? 10 : 5);
+                  final_quality ? 60 : 40, 0.6, 1, final_quality ? 0.01 : 0.04, final_quality ? 10 : 5);
     out << buffer;
     out << "#include \"" << s.include_name << "\"\n";
     // The sky: the background lights the scene through radiosity; +UA keeps it transparent.
@@ -327,7 +328,7 @@ std::string frame_scene_text(const FrameScene& s) {
     const double size = s.radius * 0.8;
     std::snprintf(buffer, sizeof(buffer),
                   "light_source { %s color rgb <1.25,1.2,1.1> area_light <%.5g,0,0>, <0,0,%.5g>, %d, %d adaptive 1 circular orient }\n",
-                  vec(key).c_str(), size, size, final_quality ? 8 : 4, final_quality ? 8 : 4);
+                  vec(key).c_str(), size, size, final_quality ? 5 : 3, final_quality ? 5 : 3);
     out << buffer;
     out << "object { Scatree_Bark }\n";
     if (s.leaves) out << "object { Scatree_Leaves }\n";
@@ -363,7 +364,7 @@ fs::path find_povray() {
 std::vector<std::string> render_options(const FrameScene& s) {
   const bool final_quality = s.quality == "final";
   return {"+FE", "+UA", "+W" + std::to_string(s.width), "+H" + std::to_string(s.height), "-D", "-J", "+WT1",
-          final_quality ? "+A0.05" : "+A0.3", final_quality ? "+R3" : "+R2", "+AM2"};
+          final_quality ? "+A0.1" : "+A0.3", final_quality ? "+R3" : "+R1", "+AM2"};
 }
 
 const std::string& povray_version() {

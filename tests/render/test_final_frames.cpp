@@ -101,7 +101,7 @@ TEST_F(FinalFrames, UnchangedFramesAreSkippedAndAChangeRerendersExactlyItsFrames
 }
 
 TEST_F(FinalFrames, TheTreeFillsMostOfTheFrameHeight) {
-  tree_graph(R"("resolution": [64, 36], "ground": "none")");
+  tree_graph(R"("resolution": [128, 72], "ground": "none")");
   run({"--frame", "1"});
   const render::Image image = render::read_exr(dir_ / "out" / "t.0001.exr");
   int top = image.height, bottom = -1, left = image.width, right = -1;
