@@ -62,8 +62,9 @@ constexpr std::size_t kChunk = 4096;
 void draw_chunk(const openvdb::FloatGrid& grid, const Region& region, const ScatterSettings& settings,
                 std::uint64_t seed, std::uint64_t c, std::vector<Vec3f>& out) {
   RandomStream random = RandomStream::substream(seed, c);
-  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
-      grid.getConstAccessor(), grid.transform());
+  // GridSampler keeps a pointer to the accessor: it must outlive the sampler (ASan found a temporary).
+  const openvdb::FloatGrid::ConstAccessor accessor = grid.getConstAccessor();
+  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(accessor, grid.transform());
   const double total = region.cumulative.back();
   out.clear();
   for (std::size_t n = 0; n < kChunk; ++n) {

@@ -325,8 +325,9 @@ LevelSet LevelSet::load(std::istream& in) {
 
 double sample_distance(const LevelSet& level_set, const Vec3d& position) {
   const auto grid = grid_of(level_set);
-  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
-      grid->getConstAccessor(), grid->transform());
+  // GridSampler keeps a pointer to the accessor: it must outlive the sampler (ASan found a temporary).
+  const openvdb::FloatGrid::ConstAccessor accessor = grid->getConstAccessor();
+  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(accessor, grid->transform());
   return sampler.wsSample(openvdb::Vec3d(position.x, position.y, position.z));
 }
 
