@@ -323,7 +323,7 @@ TEST_F(Hardening, AHugePreviewStopsSoonAfterCtrlC) {
   ::kill(pid, SIGINT);
   EXPECT_EQ(test::wait_for(pid), 130) << test::read_text(dir_ / "stderr.txt");
   // Generous against a loaded machine; without polling the render ran on for minutes.
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 15.0);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 15.0 * test::time_scale());
   EXPECT_FALSE(fs::exists(dir_ / "out" / "a.png"));
   EXPECT_TRUE(test::temporary_files(dir_).empty());
 }

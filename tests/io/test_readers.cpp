@@ -48,7 +48,7 @@ std::string refusal(const fs::path& path, const std::function<void()>& read) {
   const std::string printed = testing::internal::GetCapturedStderr();
   EXPECT_EQ(message.rfind(path.string(), 0), 0u) << message;
   EXPECT_EQ(printed, "") << "the reader printed on stderr";
-  EXPECT_LT(seconds, 2.0) << message;
+  EXPECT_LT(seconds, 2.0 * test::time_scale()) << message;
   return message;
 }
 

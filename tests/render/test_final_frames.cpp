@@ -133,7 +133,7 @@ TEST_F(FinalFrames, CtrlCStopsPovrayAndLeavesNothingBehind) {
   ::kill(pid, SIGINT);
   EXPECT_EQ(test::wait_for(pid), 130) << test::read_text(dir_ / "stderr.txt");
   // The issue asks for 2 s; the bound leaves room for a loaded test machine.
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 5.0);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 5.0 * test::time_scale());
   EXPECT_EQ(processes_mentioning(dir_.string()), 0);
   std::vector<std::string> left;
   for (const auto& entry : fs::directory_iterator(dir_ / "out")) left.push_back(entry.path().filename().string());

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <random>
@@ -196,6 +197,12 @@ std::vector<std::string> temporary_files(const fs::path& dir) {
     if (name.find(".scatree-tmp-") != std::string::npos) found.push_back(entry.path().string());
   }
   return found;
+}
+
+double time_scale() {
+  const char* text = std::getenv("SCATREE_TEST_TIME_SCALE");
+  const double scale = text ? std::atof(text) : 1.0;
+  return scale >= 1.0 ? scale : 1.0;
 }
 
 }  // namespace scatree::test

@@ -20,6 +20,10 @@ class ScratchTest : public ::testing::Test {
 };
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+// How much longer than in a Release build a bound on a promise's latency (Ctrl-C stops within N s,
+// a hostile file is refused within N s) may take: $SCATREE_TEST_TIME_SCALE, which the sanitizer
+// run sets (ASan at -O1 runs several times slower); 1 otherwise.
+double time_scale();
 std::string read_text(const std::filesystem::path& path);
 
 struct Result {
