@@ -1,15 +1,13 @@
 #include "houdini_like_graph/disk_cache.h"
 
-#include <sys/stat.h>
-#include <fcntl.h>
-#include <unistd.h>
-
+#include <cerrno>
 #include <cstring>
 #include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/regular_file.h"
 
 namespace fs = std::filesystem;
 
@@ -33,40 +31,30 @@ constexpr std::size_t kHeaderSize = sizeof(kMagic) + 8 * 6;
 
 // Reads a regular file (no link, device or FIFO) of exactly `expected` bytes, or fails.
 bool read_regular_file(const fs::path& path, std::string& bytes, std::string& problem) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) {
-    if (errno != ENOENT) problem = "cannot open: " + std::string(std::strerror(errno));
+  const RegularFile file(path, false);
+  if (const int error = file.open_error()) {
+    if (error != ENOENT) problem = "cannot open: " + std::string(std::strerror(error));
     return false;
   }
-  struct FdCloser {
-    int fd;
-    ~FdCloser() { ::close(fd); }
-  } closer{fd};
-  struct stat info {};
-  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+  if (!file.regular()) {
     problem = "not a regular file";
     return false;
   }
   char header[kHeaderSize];
-  if (static_cast<std::size_t>(info.st_size) < kHeaderSize ||
-      ::pread(fd, header, kHeaderSize, 0) != static_cast<ssize_t>(kHeaderSize)) {
+  int error = 0;
+  if (file.size() < kHeaderSize || file.read_at(header, kHeaderSize, 0, error) != kHeaderSize) {
     problem = "bad header";
     return false;
   }
   const std::uint64_t payload = get_u64(std::string_view(header, kHeaderSize), sizeof(kMagic) + 24);
-  if (payload != static_cast<std::uint64_t>(info.st_size) - kHeaderSize) {
+  if (payload != file.size() - kHeaderSize) {
     problem = "its size does not match its header";
     return false;
   }
-  bytes.resize(static_cast<std::size_t>(info.st_size));
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::pread(fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
-    if (n <= 0) {
-      problem = "truncated";
-      return false;
-    }
-    done += static_cast<std::size_t>(n);
+  bytes.resize(static_cast<std::size_t>(file.size()));
+  if (file.read_at(bytes.data(), bytes.size(), 0, error) != bytes.size()) {
+    problem = "truncated";
+    return false;
   }
   return true;
 }

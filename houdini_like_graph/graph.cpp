@@ -1,15 +1,12 @@
 #include "houdini_like_graph/graph.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <iterator>
 #include <set>
 
+#include "core/regular_file.h"
 #include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
 
@@ -199,29 +196,16 @@ bool is_builtin_var(const std::string& name) { return kBuiltinVars.count(name) |
 // Reads a graph file: a regular file (not a FIFO or a device) of at most kMaxGraphFileBytes.
 std::string read_graph_file(const fs::path& path) {
   const std::string display = path.string();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw GraphError(display + ": cannot read the graph file: " + std::strerror(errno));
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  struct stat info {};
-  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
-    throw GraphError(display + ": cannot read the graph file: not a regular file");
-  }
-  if (static_cast<std::uint64_t>(info.st_size) > kMaxGraphFileBytes) {
-    throw GraphError(display + ": the graph file is " + std::to_string(info.st_size) + " bytes; at most " +
+  const RegularFile file(path);
+  if (file.open_error()) throw GraphError(display + ": cannot read the graph file: " + std::strerror(file.open_error()));
+  if (!file.regular()) throw GraphError(display + ": cannot read the graph file: not a regular file");
+  if (file.size() > kMaxGraphFileBytes) {
+    throw GraphError(display + ": the graph file is " + std::to_string(file.size()) + " bytes; at most " +
                      std::to_string(kMaxGraphFileBytes) + " are read");
   }
-  std::string text(static_cast<std::size_t>(info.st_size), '\0');
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::read(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    done += static_cast<std::size_t>(n);
-  }
-  text.resize(done);
+  std::string text(static_cast<std::size_t>(file.size()), '\0');
+  int error = 0;
+  text.resize(file.read_at(text.data(), text.size(), 0, error));
   return text;
 }
 

@@ -6,6 +6,7 @@ add_library(scatree_core STATIC
   log.cpp
   math.cpp
   random.cpp
+  regular_file.cpp
   text.cpp
 )
 target_include_directories(scatree_core PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -1,9 +1,5 @@
 #include "io/input.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -11,39 +7,28 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/regular_file.h"
 
 namespace scatree::io {
 
 std::string read_input_file(const std::filesystem::path& path) {
   const std::string name = path.string();
-  // Non-blocking, so that a named pipe is refused instead of waited on.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) {
-    if (errno == ENOENT || errno == ENOTDIR) throw RuntimeError(name + ": no such file");
-    throw RuntimeError(name + ": cannot open: " + std::strerror(errno));
+  const RegularFile file(path);
+  if (const int error = file.open_error()) {
+    if (error == ENOENT || error == ENOTDIR) throw RuntimeError(name + ": no such file");
+    throw RuntimeError(name + ": cannot open: " + std::strerror(error));
   }
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  struct stat info {};
-  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
-    throw RuntimeError(name + ": not a regular file (a folder, a device or a pipe)");
-  }
-  const auto size = static_cast<std::uint64_t>(info.st_size);
+  if (!file.regular()) throw RuntimeError(name + ": not a regular file (a folder, a device or a pipe)");
+  const std::uint64_t size = file.size();
   if (size > kMaxInputFileBytes) {
     throw RuntimeError(name + ": the file has " + std::to_string(size) + " bytes, more than the " +
                        std::to_string(kMaxInputFileBytes >> 20) + " MiB scatree reads from a mesh or point file");
   }
   std::string bytes(static_cast<std::size_t>(size), '\0');
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw RuntimeError(name + ": cannot read: " + std::strerror(errno));
-    if (n == 0) throw RuntimeError(name + ": the file shrank while it was read");
-    done += static_cast<std::size_t>(n);
-  }
+  int error = 0;
+  const std::size_t done = file.read_at(bytes.data(), bytes.size(), 0, error);
+  if (error != 0) throw RuntimeError(name + ": cannot read: " + std::strerror(error));
+  if (done < bytes.size()) throw RuntimeError(name + ": the file shrank while it was read");
   return bytes;
 }
 
