@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "core/hash.h"
+#include "core/log.h"
 #include "core/text.h"
 #include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
@@ -67,6 +68,48 @@ struct ChannelContext {
 };
 
 }  // namespace
+
+namespace {
+void collect_references(const json& value, std::set<std::string>& out) {
+  if (value.is_string()) {
+    const std::string& text = value.get_ref<const std::string&>();
+    for (std::size_t i = 0; i < text.size();) {
+      if (text[i] != '$') {
+        ++i;
+      } else if (i + 1 < text.size() && text[i + 1] == '$') {
+        i += 2;
+      } else {
+        std::string name;
+        i = read_reference(text, i, name);
+        if (!name.empty()) out.insert(name);
+      }
+    }
+  } else if (value.is_structured()) {
+    for (const json& item : value) collect_references(item, out);
+  }
+}
+}  // namespace
+
+std::set<std::string> referenced_variables(const Graph& graph) {
+  std::set<std::string> out;
+  for (const GraphNode& node : graph.nodes) collect_references(node.params, out);
+  collect_references(graph.vars, out);
+  return out;
+}
+
+void warn_unused_vars(const Graph& graph, const std::set<std::string>& declared, const std::vector<std::string>& assignments) {
+  const std::set<std::string> referenced = referenced_variables(graph);
+  std::vector<std::string> known(declared.begin(), declared.end());
+  for (const std::string& name : referenced) {
+    if (!declared.count(name)) known.push_back(name);
+  }
+  for (const std::string& assignment : assignments) {
+    const std::string name = assignment.substr(0, assignment.find('='));
+    if (declared.count(name) || referenced.count(name)) continue;
+    log_warning("command line (--var " + shortened(assignment) + "): " + graph.display_path + " never uses $" + name +
+                did_you_mean(name, known) + "; it has no effect");
+  }
+}
 
 double channel_callback(void* context, const char* reference);
 

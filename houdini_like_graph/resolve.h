@@ -6,12 +6,21 @@
 #include <set>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "houdini_like_graph/graph.h"
 
 namespace scatree::graph {
+
+// The variables the graph's parameters and variables refer to ($NAME, ${NAME}), whether or not
+// they are defined: what a `--var` may set for it to matter.
+std::set<std::string> referenced_variables(const Graph& graph);
+
+// A warning for each `--var` the graph never uses (neither one of its "vars" nor a reference),
+// with "did you mean"; `declared` is the graph's own "vars" before the command line's.
+void warn_unused_vars(const Graph& graph, const std::set<std::string>& declared, const std::vector<std::string>& assignments);
 
 class ParamResolver {
  public:

@@ -10,10 +10,12 @@ namespace scatree::graph {
 inline NodeSpec& cloud_params(NodeSpec& spec, const char* what) {
   const std::string prefix = what;
   return spec
-      .param(param::number("influence_radius", 0.4, prefix + "influence radius d_i: a point attracts tree nodes this close")
-                 .above(0).at_most(1e6).in("world units"))
-      .param(param::number("kill_distance", 0.06, prefix + "kill distance d_k: a node this close removes the point")
-                 .above(0).at_most(1e6).in("world units"))
+      .param(param::number("influence_radius", 0.0, prefix + "influence radius d_i: a point attracts tree nodes this close; "
+                                                   "0: none of its own, so sca_grow's influence_radius applies")
+                 .at_least(0).at_most(1e6).in("world units"))
+      .param(param::number("kill_distance", 0.0, prefix + "kill distance d_k: a node this close removes the point; "
+                                                "0: none of its own, so sca_grow's kill_distance applies")
+                 .at_least(0).at_most(1e6).in("world units"))
       .param(param::number("weight", 1.0, prefix + "weight w(s) in the growth direction; negative repels").at_least(-100).at_most(100))
       .param(param::number("leaf_chance", 0.0, prefix + "chance that the node killing the point grows leaves").at_least(0).at_most(1))
       .param(param::integer("cloud", 0, prefix + "cloud id, kept through merges").at_least(0).at_most(1000000));

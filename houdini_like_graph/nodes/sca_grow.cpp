@@ -1,11 +1,14 @@
 // sca_grow: the space colonization growth engine (docs/growth.md).
 #include <algorithm>
+#include <limits>
+#include <map>
 
 #include "core/log.h"
 #include "core/text.h"
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
 #include "sca/growth.h"
+#include "sca/rules.h"
 #include "volume/distance_sampler.h"
 
 namespace scatree::graph {
@@ -22,6 +25,40 @@ class LevelSetObstacle : public sca::ObstacleField {
  private:
   volume::DistanceSampler sampler_;
 };
+
+// The influence radius and kill distance each input cloud grows with: a point's own where it
+// carries one (a value the cloud's node or its file set), else the node's.
+nlohmann::json effective_cloud_settings(const io::PointCloud& points, const sca::GrowthSettings& s) {
+  struct Range {
+    double low = std::numeric_limits<double>::infinity(), high = -std::numeric_limits<double>::infinity();
+    void add(double v) { low = std::min(low, v), high = std::max(high, v); }
+    nlohmann::json json() const { return low == high ? nlohmann::json(low) : nlohmann::json::array({low, high}); }
+  };
+  struct Cloud {
+    std::size_t points = 0, own_influence = 0, own_kill = 0;
+    Range influence, kill;
+  };
+  std::map<std::int32_t, Cloud> clouds;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    Cloud& cloud = clouds[points.cloud[i]];
+    ++cloud.points;
+    cloud.own_influence += points.influence_radius[i] > 0;
+    cloud.own_kill += points.kill_distance[i] > 0;
+    cloud.influence.add(sca::rules::influence_of(points, i, s));
+    cloud.kill.add(sca::rules::kill_of(points, i, s));
+  }
+  auto source = [](std::size_t own, std::size_t all) { return own == 0 ? "sca_grow" : own == all ? "points" : "mixed"; };
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [id, cloud] : clouds) {
+    out.push_back({{"cloud", id},
+                   {"points", cloud.points},
+                   {"influence_radius", cloud.influence.json()},
+                   {"influence_radius_from", source(cloud.own_influence, cloud.points)},
+                   {"kill_distance", cloud.kill.json()},
+                   {"kill_distance_from", source(cloud.own_kill, cloud.points)}});
+  }
+  return out;
+}
 
 void check_range(const nlohmann::json& p, const char* name) {
   if (p[name][0].get<double>() > p[name][1].get<double>()) {
@@ -44,8 +81,8 @@ NodeSpec declare_sca_grow() {
       .param(param::number("segment_length", 0.05, "D, the length of every new segment").above(0).at_most(100).in("world units"))
       .param(param::vec2("segment_length_range", {0, 0}, "dynamic segment length: a new D in [min, max] every iteration; [0, 0] for off")
                  .at_least(0).at_most(100).in("world units"))
-      .param(param::number("influence_radius", 0.4, "d_i for points that carry none (<= 0)").above(0).at_most(1e6).in("world units"))
-      .param(param::number("kill_distance", 0.06, "d_k for points that carry none (<= 0)").above(0).at_most(1e6).in("world units"))
+      .param(param::number("influence_radius", 0.4, "d_i for points that carry none of their own (a cloud's or a file's 0); the report gives each cloud's").above(0).at_most(1e6).in("world units"))
+      .param(param::number("kill_distance", 0.06, "d_k for points that carry none of their own (a cloud's or a file's 0); the report gives each cloud's").above(0).at_most(1e6).in("world units"))
       .param(param::vec3("bias", {0, 0, 0}, "g, the tropism added to every growth direction (unit directions have length 1)")
                  .at_least(-100).at_most(100))
       .param(param::integer("dynamic_bias_interval", 0, "a new random bias component every k iterations; 0 for off").at_least(0).at_most(1000000)
@@ -149,7 +186,8 @@ NodeSpec declare_sca_grow() {
                   "turn on trunk, move the root, or raise influence_radius");
     }
     nlohmann::json details = {{"stop", report.stop_reason}, {"points", report.points}, {"killed", report.killed},
-                              {"clouds_spawned", report.clouds_spawned}};
+                              {"clouds_spawned", report.clouds_spawned},
+                              {"clouds", effective_cloud_settings(*input.points, s)}};
     return std::make_shared<SkeletonData>(std::move(tree), details);
   });
   return spec;

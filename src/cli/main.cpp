@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <iostream>
 #include <optional>
+#include <set>
 
 #include "cli/farm.h"
 #include "cli/random_batch.h"
@@ -19,6 +20,7 @@
 #include "houdini_like_graph/evaluator.h"
 #include "houdini_like_graph/graph.h"
 #include "houdini_like_graph/limits.h"
+#include "houdini_like_graph/resolve.h"
 #include "houdini_like_graph/suggest.h"
 #include "render/image.h"
 #include "studio/server.h"
@@ -42,9 +44,12 @@ void add_graph_options(CLI::App& command, GraphOptions& options) {
 
 graph::Graph load(const GraphOptions& options) {
   graph::Graph g = graph::parse_graph_file(options.path);
+  std::set<std::string> declared;
+  for (auto var = g.vars.begin(); var != g.vars.end(); ++var) declared.insert(var.key());
   for (const std::string& var : options.vars) graph::apply_var(g, var);
   for (const std::string& set : options.sets) graph::apply_set(g, set);
   graph::check_graph(g);
+  graph::warn_unused_vars(g, declared, options.vars);
   return g;
 }
 
@@ -317,6 +322,14 @@ int main(int argc, char** argv) {
     graph_for_run = load(run_options);
     graph::RunOptions options;
     options.frames = parse_frames(frame, frame_range);
+    // One frame outside the graph's range is more likely a typo than a wish (a farm task's frame
+    // off by a chunk): --frames says so deliberately.
+    if (frame && graph_for_run.has_frames && (*frame < graph_for_run.frame_start || *frame > graph_for_run.frame_end)) {
+      const std::string f = std::to_string(*frame);
+      throw GraphError("command line (--frame " + f + "): " + graph_for_run.display_path + " has frames " +
+                       std::to_string(graph_for_run.frame_start) + "-" + std::to_string(graph_for_run.frame_end) +
+                       "; to cook a frame outside them, say so with --frames " + f + "-" + f);
+    }
     options.outputs = node_names;
     options.limits = limits;
     options.force = force;

@@ -12,9 +12,11 @@
 namespace scatree::io {
 
 // The settings one point carries; a cloud made by one node stamps the same on all its points.
+// An influence radius or kill distance of 0 (or less) is none of the point's own: the growth's
+// settings apply (sca::GrowthSettings, sca_grow's parameters).
 struct PointAttributes {
-  float influence_radius = 0.4f;
-  float kill_distance = 0.06f;
+  float influence_radius = 0.0f;
+  float kill_distance = 0.0f;
   float weight = 1.0f;
   float leaf_chance = 0.0f;
   std::int32_t cloud = 0;

@@ -3,11 +3,14 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointDataGrid.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <tuple>
+
+#include <nlohmann/json.hpp>
 
 #include "support/support.h"
 
@@ -185,4 +188,81 @@ TEST_F(Attraction, VoxelBudgetAndVoxelSizeAreChecked) {
     EXPECT_NE(bad.err.find("parameter 'voxel_size': expected a number > 0, got " + std::string(size)), std::string::npos)
         << bad.err;
   }
+}
+
+namespace {
+
+// A ball of attraction points above a root, grown by sca_grow; `cloud_settings` is added to the
+// scatter node's parameters (e.g. its own influence radius), `grow_settings` to sca_grow's.
+std::string growth_graph(const std::string& cloud_settings, const std::string& grow_settings, const std::string& points_source) {
+  const std::string cloud = points_source.empty()
+                                ? R"("cloud": {"type": "scatter", "inputs": ["ball"], "params": {"count": 1500, "seed": 4)" + cloud_settings + "}},\n"
+                                : R"("cloud": {"type": "file_points", "params": {"path": ")" + points_source + "\"" + cloud_settings + "}},\n";
+  return R"({"format": "scatree-graph/1", "nodes": {
+    "ball": {"type": "sphere", "params": {"radius": 1, "center": [0, 2, 0], "voxel_size": 0.05}},
+    )" + cloud + R"(
+    "tree": {"type": "sca_grow", "inputs": ["cloud"], "params": {"segment_length": 0.05)" + grow_settings + R"(}},
+    "skel": {"type": "rop_skeleton", "inputs": ["tree"], "params": {"path": "out/tree.ply"}}
+  }})";
+}
+
+struct Grown {
+  std::string skeleton;       // the PLY's bytes
+  nlohmann::json clouds;      // sca_grow's report of each cloud's effective settings
+};
+
+Grown grow(const fs::path& dir, const std::string& graph_text) {
+  test::write_text(dir / "g.json", graph_text);
+  const auto result = test::run_scatree({"run", (dir / "g.json").string(), "--quiet", "--report", (dir / "report.json").string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  Grown out;
+  out.skeleton = test::read_text(dir / "out" / "tree.ply");
+  const nlohmann::json report = nlohmann::json::parse(test::read_text(dir / "report.json"));
+  for (const auto& entry : report["nodes"]) {
+    if (entry["name"] == "tree") out.clouds = entry["output"]["clouds"];
+  }
+  return out;
+}
+
+}  // namespace
+
+// sca_grow's influence_radius and kill_distance are the defaults of points that carry none, and a
+// cloud that sets its own keeps it: both directions, through the grown skeleton's bytes and the
+// report's effective values.
+TEST_F(Attraction, GrowthSettingsApplyToPointsThatCarryNoneOfTheirOwn) {
+  const Grown unset_03 = grow(dir_, growth_graph("", R"(, "influence_radius": 0.3, "kill_distance": 0.05)", ""));
+  const Grown unset_06 = grow(dir_, growth_graph("", R"(, "influence_radius": 0.6, "kill_distance": 0.09)", ""));
+  const Grown own_03 = grow(dir_, growth_graph(R"(, "influence_radius": 0.3, "kill_distance": 0.05)",
+                                               R"(, "influence_radius": 0.6, "kill_distance": 0.09)", ""));
+  ASSERT_FALSE(unset_03.skeleton.empty());
+  // The node's settings reach points that carry none: another value grows another tree.
+  EXPECT_NE(unset_03.skeleton, unset_06.skeleton);
+  // A cloud's own settings win over the node's: the same tree as the node's same values.
+  EXPECT_EQ(own_03.skeleton, unset_03.skeleton);
+
+  ASSERT_EQ(unset_06.clouds.size(), 1u) << unset_06.clouds.dump();
+  EXPECT_DOUBLE_EQ(unset_06.clouds[0]["influence_radius"].get<double>(), 0.6);
+  EXPECT_DOUBLE_EQ(unset_06.clouds[0]["kill_distance"].get<double>(), 0.09);
+  EXPECT_EQ(unset_06.clouds[0]["influence_radius_from"], "sca_grow");
+  EXPECT_EQ(unset_06.clouds[0]["points"], 1500);
+  ASSERT_EQ(own_03.clouds.size(), 1u);
+  EXPECT_NEAR(own_03.clouds[0]["influence_radius"].get<double>(), 0.3, 1e-6);  // stored as float
+  EXPECT_NEAR(own_03.clouds[0]["kill_distance"].get<double>(), 0.05, 1e-6);
+  EXPECT_EQ(own_03.clouds[0]["kill_distance_from"], "points");
+
+  // Points from a file: an .xyz holds positions alone, so the node's settings apply; a file
+  // default set on file_points is the points' own.
+  std::ostringstream xyz;
+  for (int i = 0; i < 400; ++i) {
+    const double a = i * 2.399963, r = std::sqrt((i + 0.5) / 400.0);
+    xyz << r * std::cos(a) << " " << 2 + 0.8 * std::sin(i * 0.7) << " " << r * std::sin(a) << "\n";
+  }
+  test::write_text(dir_ / "p.xyz", xyz.str());
+  const Grown file_unset_03 = grow(dir_, growth_graph("", R"(, "influence_radius": 0.3)", "p.xyz"));
+  const Grown file_unset_06 = grow(dir_, growth_graph("", R"(, "influence_radius": 0.6)", "p.xyz"));
+  const Grown file_own_03 = grow(dir_, growth_graph(R"(, "influence_radius": 0.3)", R"(, "influence_radius": 0.6)", "p.xyz"));
+  EXPECT_NE(file_unset_03.skeleton, file_unset_06.skeleton);
+  EXPECT_EQ(file_own_03.skeleton, file_unset_03.skeleton);
+  EXPECT_EQ(file_unset_06.clouds[0]["influence_radius_from"], "sca_grow");
+  EXPECT_EQ(file_own_03.clouds[0]["influence_radius_from"], "points");
 }

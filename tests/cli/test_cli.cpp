@@ -214,3 +214,38 @@ TEST_F(Cli, DefaultSceneRunsAtFullSizeWithSmallFrames) {
     if (entry["name"] == "mesh") EXPECT_GT(entry["output"]["faces"].get<int>(), 100000);
   }
 }
+
+// A --var the graph never uses is a warning that names the near miss; one it uses is silent.
+TEST_F(Cli, UnusedVarIsAWarningWithDidYouMean) {
+  test::write_text(dir_ / "v.json",
+                   "{\"format\": \"scatree-graph/1\", \"vars\": {\"SEED\": 1},\n"
+                   " \"nodes\": {\"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\", \"scale\": \"1+0*$SEED\"}},\n"
+                   "  \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"], \"params\": {\"path\": \"$OUT/a.obj\"}}}}\n");
+  const std::string path = (dir_ / "v.json").string();
+  const auto typo = test::run_scatree({"run", path, "--var", "SEEED=3", "--var", "OUT=" + (dir_ / "o").string()});
+  EXPECT_EQ(typo.exit_code, 0) << typo.err;
+  EXPECT_NE(typo.err.find("--var SEEED=3"), std::string::npos) << typo.err;
+  EXPECT_NE(typo.err.find("never uses $SEEED (did you mean 'SEED'?)"), std::string::npos) << typo.err;
+  EXPECT_EQ(typo.err.find("$OUT"), std::string::npos) << typo.err;  // $OUT is used by a path
+  const auto used = test::run_scatree({"run", path, "--var", "SEED=3", "--var", "OUT=" + (dir_ / "o").string()});
+  EXPECT_EQ(used.exit_code, 0) << used.err;
+  EXPECT_EQ(used.err.find("never uses"), std::string::npos) << used.err;
+}
+
+// --frame outside the graph's frames is an error that names them; --frames goes there on purpose.
+TEST_F(Cli, FrameOutsideTheGraphsRangeIsAnErrorUnlessFramesSaysSo) {
+  test::write_text(dir_ / "f.json",
+                   "{\"format\": \"scatree-graph/1\", \"frames\": [1, 4],\n"
+                   " \"nodes\": {\"crown\": {\"type\": \"file_mesh\", \"params\": {\"path\": \"m.obj\"}},\n"
+                   "  \"out\": {\"type\": \"rop_geometry\", \"inputs\": [\"crown\"], \"params\": {\"path\": \"out/f.$F4.obj\"}}}}\n");
+  const std::string path = (dir_ / "f.json").string();
+  const auto outside = test::run_scatree({"run", path, "--frame", "9"});
+  EXPECT_NE(outside.exit_code, 0);
+  EXPECT_NE(outside.err.find("--frame 9"), std::string::npos) << outside.err;
+  EXPECT_NE(outside.err.find("has frames 1-4"), std::string::npos) << outside.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  ASSERT_EQ(test::run_scatree({"run", path, "--frame", "4"}).exit_code, 0);
+  ASSERT_EQ(test::run_scatree({"run", path, "--frames", "9-9"}).exit_code, 0);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "f.0004.obj"));
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "f.0009.obj"));
+}
