@@ -64,7 +64,7 @@ target_link_libraries(bench_tubes PRIVATE scatree_tubes scatree_sca scatree_mesh
 target_include_directories(bench_tubes PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_tubes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-scatree_test(test_render render/test_render.cpp render/test_final_frames.cpp)
+scatree_test(test_render render/test_render.cpp render/test_final_frames.cpp render/test_barks.cpp)
 target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)
 
 add_executable(bench_render bench/bench_render.cpp)
@@ -77,7 +77,7 @@ add_test(NAME Farm.TemplateChecksAndRunsThreeFramesFromTheCache
                  $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/farm_check)
 
 # Every scene in scenes/ is a smoke test, run small (DETAIL 0.25, one frame) and checked for what it shows.
-foreach(scene spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral grow wind)
+foreach(scene default topiary spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral grow wind)
   add_test(NAME Scene.${scene}
            COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
                    $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scene_check ${scene})

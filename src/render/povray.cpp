@@ -62,6 +62,21 @@ const std::map<std::string, std::string>& bark_styles() {
                 "normal { granite 0.4 scale 0.3 }\nfinish { ambient 0 diffuse 0.8 }"},
       {"ghost", "pigment { marble turbulence 0.8 color_map { [0 rgb <0.75,0.8,0.9>] [1 rgb <0.95,0.97,1>] } scale 0.7 }\n"
                 "normal { bumps 0.1 scale 0.2 }\nfinish { ambient 0 diffuse 0.6 specular 0.5 roughness 0.01 reflection 0.05 }"},
+      // Deep red-brown fibres in long vertical strips.
+      {"redwood", "pigment { gradient x turbulence 0.4 color_map { [0 rgb <0.3,0.1,0.05>] [0.5 rgb <0.5,0.2,0.1>] [0.8 rgb <0.26,0.09,0.05>] [1 rgb <0.44,0.17,0.08>] } scale <0.08,1.5,0.08> }\n"
+                  "normal { gradient x 1.2 turbulence 0.4 scale <0.08,1.5,0.08> }\nfinish { ambient 0 diffuse 0.7 }"},
+      // Pale, smooth, greenish white with dark eyes.
+      {"aspen", "pigment { spotted color_map { [0 rgb <0.82,0.85,0.76>] [0.68 rgb <0.78,0.82,0.72>] [0.72 rgb <0.1,0.09,0.07>] [0.77 rgb <0.78,0.82,0.72>] [1 rgb <0.72,0.78,0.66>] } scale <0.3,0.12,0.3> }\n"
+                "normal { bumps 0.05 scale 0.1 }\nfinish { ambient 0 diffuse 0.85 }"},
+      // Thick, corky plates split by deep dark cracks.
+      {"cork", "pigment { crackle turbulence 0.3 color_map { [0 rgb <0.1,0.07,0.04>] [0.15 rgb <0.3,0.22,0.15>] [1 rgb <0.48,0.38,0.27>] } scale 0.18 }\n"
+               "normal { crackle 2.0 turbulence 0.3 scale 0.18 }\nfinish { ambient 0 diffuse 0.8 }"},
+      // Smooth patches of cream, grey-green and ochre where old bark has shed.
+      {"eucalyptus", "pigment { bozo turbulence 0.5 color_map { [0 rgb <0.72,0.7,0.6>] [0.35 rgb <0.52,0.58,0.48>] [0.6 rgb <0.78,0.6,0.42>] [1 rgb <0.6,0.62,0.58>] } scale <0.5,1.0,0.5> }\n"
+                     "normal { bumps 0.05 scale 0.3 }\nfinish { ambient 0 diffuse 0.8 specular 0.1 roughness 0.05 }"},
+      // Near-black, with interlaced diamond ridges along the stem.
+      {"walnut", "pigment { crackle form <1,0,0> color_map { [0 rgb <0.05,0.04,0.03>] [0.1 rgb <0.05,0.04,0.03>] [0.2 rgb <0.2,0.16,0.12>] [1 rgb <0.26,0.21,0.16>] } scale <0.2,0.7,0.2> }\n"
+                 "normal { crackle 1.5 form <1,0,0> scale <0.2,0.7,0.2> }\nfinish { ambient 0 diffuse 0.7 }"},
   };
   return styles;
 }

@@ -17,7 +17,8 @@
 
 namespace scatree::render {
 
-// The procedural bark looks, by name: oak birch pine beech cherry plane palm elder mossy ghost.
+// The procedural bark looks, by name: oak birch pine beech cherry plane palm elder mossy ghost redwood
+// aspen cork eucalyptus walnut (listed in name order).
 const std::vector<std::string>& bark_style_names();
 
 struct Orbit {

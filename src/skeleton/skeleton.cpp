@@ -185,6 +185,80 @@ Skeleton prune(const Skeleton& input, double min_length, int passes) {
 
 namespace scatree::skeleton {
 
+namespace {
+
+// The taper (PipeSettings::taper) over the pipe radii `pipe`, run by run from the roots up: a run
+// starts no thicker than the node it leaves, so no path from a root ever gets thicker.
+std::vector<double> tapered(const Skeleton& s, const std::vector<double>& pipe, double taper) {
+  std::vector<double> r = pipe;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.parent[i] < 0) r[i] = pipe[i] * (1 + taper);
+  }
+  // runs() lists a run after the run that ends where it starts (their second nodes are in order).
+  for (const auto& run : s.runs()) {
+    const auto start = static_cast<std::size_t>(run.front());
+    const double top = pipe[static_cast<std::size_t>(run.back())];
+    const double base = std::min(top * (1 + taper), r[start]);
+    std::vector<double> along(run.size(), 0.0);
+    for (std::size_t k = 1; k < run.size(); ++k) {
+      along[k] = along[k - 1] + (s.positions[static_cast<std::size_t>(run[k])] - s.positions[static_cast<std::size_t>(run[k - 1])]).length();
+    }
+    const double length = along.back();
+    for (std::size_t k = 1; k < run.size(); ++k) {
+      const double u = length > 0 ? 1 - along[k] / length : 0.0;  // 1 at the base, 0 at the top
+      r[static_cast<std::size_t>(run[k])] = k + 1 == run.size() ? top : top + (base - top) * u;
+    }
+  }
+  return r;
+}
+
+// A fixed, well-spread angle per tree for the flare's first lobe (golden-angle steps).
+double flare_phase(std::int32_t tree) { return std::fmod(2.399963229728653 * (tree + 1), 2 * kPi); }
+
+// Buttress roots at the base of every tree (PipeSettings::flare).
+void add_flare(Skeleton& s, const PipeSettings& settings) {
+  const std::size_t n = s.size();
+  const auto kids = s.children();
+  constexpr int kNodes = 5;  // per lobe, after the node on the trunk it leaves
+  for (std::size_t root = 0; root < n; ++root) {
+    if (s.parent[root] >= 0 || kids[root].empty()) continue;
+    const double R = s.radius[root];
+    if (!(R > 0)) continue;
+    // The trunk node the lobes leave: the first along the trunk at flare_height root radii of arc.
+    const double attach_height = settings.flare_height * R;
+    std::size_t attach = root;
+    double along = 0;
+    while (kids[attach].size() == 1 && along < attach_height) {
+      const auto next = static_cast<std::size_t>(kids[attach][0]);
+      along += (s.positions[next] - s.positions[attach]).length();
+      attach = next;
+    }
+    if (attach == root) continue;
+    const Vec3d base = s.positions[root];
+    const Vec3d top = s.positions[attach];
+    const double rise = top.y - base.y;
+    if (!(rise > 0)) continue;
+    const double reach = R * (1 + settings.flare);  // from the trunk's axis to a lobe's foot
+    const double r_top = std::min<double>(s.radius[attach], 0.45 * R);
+    for (int lobe = 0; lobe < settings.flare_lobes; ++lobe) {
+      const double angle = flare_phase(s.tree[root]) + 2 * kPi * lobe / settings.flare_lobes;
+      const Vec3d out(std::cos(angle), 0, std::sin(angle));
+      std::int32_t parent = static_cast<std::int32_t>(attach);
+      for (int k = 1; k <= kNodes; ++k) {
+        const double t = static_cast<double>(k) / kNodes;
+        // Concave, like a buttress: out along a line from the axis, down as (1 - t)^2.
+        const Vec3d axis = top + (base - top) * t;
+        const Vec3d p = Vec3d(axis.x, top.y - rise * (1 - (1 - t) * (1 - t)), axis.z) + out * (reach * t);
+        const std::int32_t node = s.add_node(p, parent, true, s.tree[root], s.born[root]);
+        s.radius[static_cast<std::size_t>(node)] = static_cast<float>(r_top * (1 - 0.8 * t));
+        parent = node;
+      }
+    }
+  }
+}
+
+}  // namespace
+
 Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings) {
   Skeleton out = input;
   const std::size_t n = out.size();
@@ -200,6 +274,7 @@ Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings) {
     radius[k] = has_child[k] ? std::pow(power[k], 1.0 / e) : settings.tip_radius;
     if (out.parent[k] >= 0) power[static_cast<std::size_t>(out.parent[k])] += std::pow(radius[k], e);
   }
+  if (settings.taper > 0) radius = tapered(out, radius, settings.taper);
   if (settings.root_radius > 0) {
     std::vector<double> scale(static_cast<std::size_t>(std::max(out.trees, 1)), 1.0);
     for (std::size_t i = 0; i < n; ++i) {
@@ -212,6 +287,7 @@ Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings) {
     if (settings.max_radius > 0) r = std::min(r, settings.max_radius);
     out.radius[i] = static_cast<float>(r);
   }
+  if (settings.flare > 0 && settings.flare_lobes > 0) add_flare(out, settings);
   return out;
 }
 

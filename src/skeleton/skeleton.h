@@ -66,10 +66,23 @@ struct PipeSettings {
   double root_radius = 0.0;    // > 0: each tree scaled so that its root has this radius
   double min_radius = 0.0;     // clamps, applied last
   double max_radius = 0.0;     // 0: no upper clamp
+  // Taper within runs: a run's radius grows linearly (by arc length) from its pipe radius at its
+  // top (the next fork or tip) to min((1 + taper) x that, the radius where it leaves its fork) at
+  // its base. 0: the pipe model's constant radius along a run.
+  double taper = 0.0;
+  // Root flare: `flare_lobes` buttress roots at the base of each tree, each a short curved branch
+  // from the trunk at flare_height root radii above the root, down to the ground (the root's
+  // height) flare root radii out from the trunk's surface. They are nodes of the skeleton (trunk
+  // nodes of the root's tree, appended after the others), so the level set's fillet blends them
+  // into the trunk. 0: none.
+  double flare = 0.0;
+  double flare_height = 3.0;
+  int flare_lobes = 5;
 };
 
 // Pipe-model radii (Shinozaki et al.): tips get tip_radius, every other node the e-norm of its
-// children's radii. Returns a copy with `radius` filled in.
+// children's radii; then the taper, the root scale, the clamps and the flare. Returns a copy with
+// `radius` filled in. Along every path from a root to a tip the radius never grows.
 Skeleton pipe_radii(const Skeleton& input, const PipeSettings& settings);
 
 }  // namespace scatree::skeleton

@@ -1,9 +1,13 @@
 // Skeleton smoothing, pruning and files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 
+#include "core/random.h"
 #include "io/skeleton_files.h"
+#include "sca/growth.h"
 #include "skeleton/skeleton.h"
 #include "support/support.h"
 
@@ -121,4 +125,112 @@ TEST(PipeRadii, ParentsCarryTheENormOfTheirChildren) {
   const skeleton::Skeleton clamped = skeleton::pipe_radii(s, p);
   EXPECT_FLOAT_EQ(clamped.radius[2], 0.012f);
   EXPECT_FLOAT_EQ(clamped.radius[0], 0.0125f);
+}
+
+namespace {
+
+// A tree grown into a ball of points above the root, for the radius tests.
+skeleton::Skeleton grown_tree() {
+  io::PointCloud points;
+  RandomStream random(11, "taper ball");
+  while (points.size() < 3000) {
+    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+    if (q.length2() > 1) continue;
+    points.push_back(Vec3f(Vec3d(0, 2, 0) + q * 0.8), 0.4f, 0.05f, 1.0f, 0.0f, 0);
+  }
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings settings;
+  settings.segment_length = 0.05;
+  settings.trunk = true;  // the trunk rule carries it up to the ball
+  return sca::grow(input, settings);
+}
+
+}  // namespace
+
+// The taper: every run's top keeps its pipe radius, the run thickens linearly by arc length to its
+// base, no node is thicker than its parent, and root_radius still holds.
+TEST(PipeRadii, TaperThickensEachRunTowardItsBaseAndNeverGrowsTowardTheTips) {
+  const skeleton::Skeleton tree = grown_tree();
+  ASSERT_GT(tree.size(), 500u);
+  skeleton::PipeSettings p;
+  p.tip_radius = 0.004;
+  const skeleton::Skeleton pipe = skeleton::pipe_radii(tree, p);
+  p.taper = 0.6;
+  const skeleton::Skeleton tapered = skeleton::pipe_radii(tree, p);
+  ASSERT_EQ(tapered.size(), tree.size());
+  for (std::size_t i = 0; i < tree.size(); ++i) {
+    if (tree.parent[i] < 0) {
+      EXPECT_FLOAT_EQ(tapered.radius[i], 1.6f * pipe.radius[i]);
+    } else {
+      EXPECT_LE(tapered.radius[i], tapered.radius[static_cast<std::size_t>(tree.parent[i])] * (1 + 1e-6f)) << "node " << i;
+      EXPECT_GE(tapered.radius[i], pipe.radius[i] * (1 - 1e-6f)) << "node " << i;
+    }
+  }
+  std::size_t long_runs = 0;
+  for (const auto& run : tree.runs()) {
+    const auto top = static_cast<std::size_t>(run.back());
+    EXPECT_FLOAT_EQ(tapered.radius[top], pipe.radius[top]);
+    if (run.size() < 4) continue;
+    ++long_runs;
+    // Linear in the arc length still to go: (r - r_top) / remaining is the same all along.
+    std::vector<double> remaining(run.size(), 0.0);
+    for (std::size_t k = run.size() - 1; k-- > 0;) {
+      remaining[k] = remaining[k + 1] + (tree.positions[static_cast<std::size_t>(run[k + 1])] -
+                                         tree.positions[static_cast<std::size_t>(run[k])]).length();
+    }
+    const double slope = (tapered.radius[static_cast<std::size_t>(run[1])] - tapered.radius[top]) / remaining[1];
+    EXPECT_GT(slope, 0) << "a run of " << run.size() << " nodes does not taper";
+    for (std::size_t k = 2; k + 1 < run.size(); ++k) {
+      EXPECT_NEAR(tapered.radius[static_cast<std::size_t>(run[k])] - tapered.radius[top], slope * remaining[k], 1e-6);
+    }
+  }
+  EXPECT_GT(long_runs, 20u);
+  p.root_radius = 0.05;
+  const skeleton::Skeleton scaled = skeleton::pipe_radii(tree, p);
+  EXPECT_FLOAT_EQ(scaled.radius[0], 0.05f);
+}
+
+// The flare: buttress roots from the trunk down to the ground around every tree, spread evenly,
+// thinning outwards, and the whole tree still never thickens from a root to a tip.
+TEST(PipeRadii, FlareAddsButtressRootsThatReachTheGroundAroundTheTrunk) {
+  const skeleton::Skeleton tree = grown_tree();
+  skeleton::PipeSettings p;
+  p.taper = 0.3;
+  const skeleton::Skeleton plain = skeleton::pipe_radii(tree, p);
+  p.flare = 1.5;
+  p.flare_height = 3;
+  p.flare_lobes = 5;
+  const skeleton::Skeleton flared = skeleton::pipe_radii(tree, p);
+  flared.validate();
+  ASSERT_GT(flared.size(), tree.size());
+  const std::size_t added = flared.size() - tree.size();
+  EXPECT_EQ(added % 5, 0u);
+  for (std::size_t i = 0; i < tree.size(); ++i) EXPECT_EQ(flared.radius[i], plain.radius[i]);  // the tree as it was
+  const double R = flared.radius[0];
+  const Vec3d root = flared.positions[0];
+  std::vector<double> foot_angles;
+  const auto kids = flared.children();
+  for (std::size_t i = tree.size(); i < flared.size(); ++i) {
+    const auto parent = static_cast<std::size_t>(flared.parent[i]);
+    EXPECT_LE(flared.radius[i], flared.radius[parent]);
+    EXPECT_EQ(flared.tree[i], 0);
+    EXPECT_TRUE(flared.trunk[i]);
+    if (!kids[i].empty()) continue;
+    // A foot: on the ground, out beyond the trunk by the flare.
+    EXPECT_NEAR(flared.positions[i].y, root.y, 1e-9);
+    const double out = std::hypot(flared.positions[i].x - root.x, flared.positions[i].z - root.z);
+    EXPECT_NEAR(out, R * 2.5, 0.02 * R + 0.01) << "foot " << i;
+    foot_angles.push_back(std::atan2(flared.positions[i].z - root.z, flared.positions[i].x - root.x));
+  }
+  ASSERT_EQ(foot_angles.size(), 5u);
+  std::sort(foot_angles.begin(), foot_angles.end());
+  for (std::size_t k = 0; k < 5; ++k) {
+    const double gap = k + 1 < 5 ? foot_angles[k + 1] - foot_angles[k] : foot_angles[0] + 2 * kPi - foot_angles[4];
+    EXPECT_NEAR(gap, 2 * kPi / 5, 0.05);
+  }
+  // The lobes leave the trunk above the root, at about flare_height root radii.
+  const auto first = static_cast<std::size_t>(flared.parent[tree.size()]);
+  EXPECT_GT(flared.positions[first].y - root.y, 2 * R);
 }

@@ -44,9 +44,7 @@ mesh = entries["mesh"]["output"]
 check(mesh["faces"] > 1000, f"the bark mesh has {mesh['faces']} faces")
 
 # A scene in motion writes a skeleton per frame.
-ply_path = os.path.join(out, "skeleton.ply")
-if not os.path.exists(ply_path):
-    ply_path = os.path.join(out, f"skeleton.{int(frame):04d}.ply")
+ply_path = entries["skeleton"]["output"]["files"][0]
 ply = PlyData.read(ply_path)
 v = ply["vertex"]
 p = np.stack([v["x"], v["y"], v["z"]], axis=1).astype(float)
@@ -96,6 +94,32 @@ def ancestor_turns(points, parents, k):
 if scene != "coral":
     check(reached > 0.5, f"the tree reached its clouds: {reached:.2f} of the points died")
 
+def real_forks(points, parents):
+    """Forks with at least two children that grow up or out rather than down into the ground (the
+    flare's buttress roots leave the trunk downwards)."""
+    kids = [[] for _ in range(len(points))]
+    for i, q in enumerate(parents):
+        if q >= 0:
+            kids[q].append(i)
+    return [i for i, k in enumerate(kids) if sum(points[c, 1] > points[i, 1] - 1e-9 for c in k) >= 2]
+
+
+def trunk_path(points, parents, radii):
+    """From the root up the thickest child to the first real fork: the trunk's nodes."""
+    kids = [[] for _ in range(len(points))]
+    for i, q in enumerate(parents):
+        if q >= 0:
+            kids[q].append(i)
+    forks = set(real_forks(points, parents))
+    node, path = int(np.where(parents < 0)[0][0]), []
+    while True:
+        path.append(node)
+        up = [c for c in kids[node] if points[c, 1] > points[node, 1] - 1e-9]
+        if node in forks or not up:
+            return path
+        node = max(up, key=lambda c: radii[c])
+
+
 if scene == "spruce":
     height = hi[1] - lo[1]
     low = p[(p[:, 1] > lo[1] + 0.25 * height) & (p[:, 1] < lo[1] + 0.45 * height)]
@@ -103,6 +127,26 @@ if scene == "spruce":
     r_low = np.percentile(np.hypot(low[:, 0], low[:, 2]), 90)
     r_top = np.percentile(np.hypot(top[:, 0], top[:, 2]), 90)
     check(r_low > 1.8 * r_top, f"a cone: wide low ({r_low:.2f}) and narrow at the top ({r_top:.2f})")
+elif scene in ("default", "topiary"):
+    # The default reads as a grown tree; the topiary is the old ball on a pole (issue 17).
+    radii = np.asarray(v["radius"]).astype(float)
+    crown_bottom = entries["crown"]["output"]["bounds"]["min"][1]
+    forks = real_forks(p, parent)
+    lowest = min(p[f, 1] for f in forks)
+    trunk = trunk_path(p, parent, radii)
+    root = trunk[0]
+    taper = radii[root] / radii[trunk[-1]]
+    lean = np.degrees(np.arctan2(np.hypot(*(p[trunk[-1]] - p[root])[[0, 2]]), p[trunk[-1], 1] - p[root, 1]))
+    feet = (np.abs(p[:, 1] - p[root, 1]) < 1e-6) & (np.hypot(p[:, 0] - p[root, 0], p[:, 2] - p[root, 2]) > 1.3 * radii[root])
+    if scene == "default":
+        check(lowest < crown_bottom - 0.2, f"branches leave the trunk below the crown: lowest fork at y={lowest:.2f}, crown from {crown_bottom:.2f}")
+        check(taper > 1.25, f"the trunk tapers: root {radii[root]:.4f}, {taper:.2f} times its radius at the first fork")
+        check(feet.sum() >= 3, f"the base flares: {feet.sum()} buttress feet on the ground")
+        check(3 < lean < 30, f"the trunk leans: {lean:.1f} degrees from vertical")
+    else:
+        check(lowest > crown_bottom - 0.1, f"a bare pole up to the crown: lowest fork at y={lowest:.2f}, crown from {crown_bottom:.2f}")
+        check(abs(taper - 1) < 1e-6, f"one radius from the ground to the crown: {taper:.6f}")
+        check(feet.sum() == 0, f"no flare: {feet.sum()} feet")
 elif scene == "heart":
     crown = p[p[:, 1] > 1.8]
     check(crown[:, 0].min() < -1.0 and crown[:, 0].max() > 1.0, "both lobes of the heart are reached")
