@@ -53,8 +53,10 @@ NodeSpec declare_leaves() {
       .param(param::text("shapes", "ellipse", "leaf shapes, comma separated, picked by each spot's type: " + shape_list()))
       .param(param::choice("where", "spots", {"spots", "tips"}, "at the skeleton's leaf spots, or at every twig tip"))
       .param(param::integer("resolution", render::kDefaultLeafResolution,
-                            "triangles per leaf for ellipse, round, lanceolate, heart and fan; maple takes about twice as many, "
-                            "fern's 16 leaflets share them, needles are always 14. Each leaf keeps its shape's exact area")
+                            "triangles per leaf for ellipse, round, lanceolate, heart, fan, willow and ginkgo (rounded down to "
+                            "even); maple takes about twice as many, oak 58 at 16 (20 max(3, (resolution + 5) / 10) - 2), "
+                            "trifoliate's three leaflets half each (26 at 16), fern's 16 leaflets and palmate's 7 share them "
+                            "(66 and 58 at 16), needles are always 14. Each leaf keeps its shape's exact area")
                  .at_least(render::kMinLeafResolution).at_most(render::kMaxLeafResolution))
       .param(param::integer("per_spot", 1, "leaves at each spot or tip").at_least(1).at_most(1000))
       .param(param::vec2("size", {0.05, 0.08}, "leaf length, drawn uniformly in [min, max], times the spot's scale")

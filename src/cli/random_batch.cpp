@@ -16,6 +16,7 @@
 #include "houdini_like_graph/evaluator.h"
 #include "houdini_like_graph/graph.h"
 #include "render/image.h"
+#include "render/leaves.h"
 #include "render/povray.h"
 
 namespace fs = std::filesystem;
@@ -140,7 +141,9 @@ json draw_graph(RandomStream& random, const std::string& name, const std::string
                     {"params", {{"tip_radius", round_to(tip, 1e-4)}, {"exponent", round_to(exponent, 1e-3)}}}};
 
   // Leaves: one or two shapes, and a palette around one hue (mostly greens, some autumn, a few anything).
-  static const std::vector<std::string> shapes = {"ellipse", "lanceolate", "heart", "maple", "needles", "round", "fan", "fern"};
+  // The first eight leaf shapes only: drawing from all of them would give every existing batch
+  // seed other leaves (uniform_int(13) instead of uniform_int(8)).
+  static const std::vector<std::string> shapes(render::leaf_shape_names().begin(), render::leaf_shape_names().begin() + 8);
   std::string leaf_shapes = pick(random, shapes);
   if (random.uniform() < 0.4) leaf_shapes += ", " + pick(random, shapes);
   const double kind = random.uniform();
@@ -155,7 +158,10 @@ json draw_graph(RandomStream& random, const std::string& name, const std::string
   nodes["leaves"] = {{"type", "leaves"}, {"inputs", json::array({"radii"})}, {"params", leaves}};
   drawn["leaves"] = leaves;
   drawn["pipe"] = {{"tip_radius", round_to(tip, 1e-4)}, {"exponent", round_to(exponent, 1e-3)}};
-  const std::string bark = pick(random, render::bark_style_names());
+  // The ten barks of earlier versions, in their order, so every batch seed keeps its bark; the
+  // five later looks are for graphs (as with the leaf shapes above).
+  static const std::vector<std::string> barks = {"beech", "birch", "cherry", "elder", "ghost", "mossy", "oak", "palm", "pine", "plane"};
+  const std::string bark = pick(random, barks);
   drawn["bark"] = bark;
 
   nodes["preview"] = {{"type", "rop_preview"},

@@ -10,6 +10,7 @@ namespace scatree::render {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kStalk = 0.01;  // half width of a compound leaf's stalk and of a fern's rachis
 
 struct Builder {
   io::Mesh mesh;
@@ -33,15 +34,43 @@ struct Builder {
     for (std::size_t k = 0; k + 1 < ids.size(); ++k) triangle(c, ids[k], ids[k + 1]);
     if (closed) triangle(c, ids.back(), ids.front());
   }
-  // A convex polygon of n corners inscribed in the ellipse, from its lowest point, fanned from
-  // that corner: n - 2 triangles.
-  void ellipse(double cx, double cy, double ax, double ay, int n) {
+  // A convex polygon of n corners inscribed in the ellipse of semi-axes ax (across) and ay
+  // (along), its along axis turned `angle` radians clockwise from +y, from the corner at the
+  // axis's lower end, fanned from that corner: n - 2 triangles.
+  void ellipse(double cx, double cy, double ax, double ay, int n, double angle = 0) {
+    const double along_x = std::sin(angle), along_y = std::cos(angle), across_x = along_y, across_y = -along_x;
     std::vector<std::uint32_t> ids;
     for (int k = 0; k < n; ++k) {
-      const double t = -kPi / 2 + 2 * kPi * k / n;
-      ids.push_back(add(cx + ax * std::cos(t), cy + ay * std::sin(t)));
+      const double t = -kPi / 2 + 2 * kPi * k / n, u = ax * std::cos(t), v = ay * std::sin(t);
+      ids.push_back(add(cx + (u * across_x + v * along_x), cy + (u * across_y + v * along_y)));
     }
     for (int k = 1; k + 1 < n; ++k) triangle(ids[0], ids[static_cast<std::size_t>(k)], ids[static_cast<std::size_t>(k) + 1]);
+  }
+  // The stalk of a compound leaf (or the rachis of a fern): kStalk either side of x = 0, from
+  // the petiole up to `top`, two triangles.
+  void stalk(double top) {
+    const std::uint32_t a = add(-kStalk, 0), b = add(kStalk, 0), c = add(kStalk, top), d = add(-kStalk, top);
+    triangle(a, b, c);
+    triangle(a, c, d);
+  }
+  // A blade of `length` from (bx, by) along the direction `angle` radians clockwise from +y,
+  // of half width length * half_width(t) at t in [0, 1] along it (zero at both ends), in `rows`
+  // rows of two triangles; the petiole and the tip rows hold one each: 2 rows - 2 triangles.
+  template <class HalfWidth>
+  void blade(double bx, double by, double length, double angle, int rows, HalfWidth half_width) {
+    const double along_x = std::sin(angle), along_y = std::cos(angle), across_x = along_y, across_y = -along_x;
+    auto at = [&](double t, double h) {
+      return add(bx + length * (t * along_x + h * across_x), by + length * (t * along_y + h * across_y));
+    };
+    std::uint32_t left = at(0, 0), right = left;
+    for (int i = 1; i <= rows; ++i) {
+      const double t = static_cast<double>(i) / rows, h = half_width(t);
+      const std::uint32_t l = h > 0 ? at(t, -h) : at(t, 0);
+      const std::uint32_t r = h > 0 ? at(t, h) : l;
+      triangle(left, right, r);
+      triangle(left, r, l);
+      left = l, right = r;
+    }
   }
 };
 
@@ -52,10 +81,90 @@ constexpr double kMapleDepth = 0.35;  // lobe depth of r = R (1 + m cos 5(theta 
 
 double fern_leaflet(int i) { return 0.22 * (1.0 - i / 9.0); }
 
+// Willow: a blunt base (sqrt t) and a long drawn-out tip ((1 - t)^1.5), widest at a quarter of
+// the length, about 8.5 times as long as wide.
+constexpr double kWillowWidth = 0.18;
+double willow_half_width(double t) { return kWillowWidth * std::sqrt(t) * std::pow(1 - t, 1.5); }
+
+// Oak: an obovate envelope a t^0.75 (1 - t)^0.5 (widest at 0.6, a rounded tip) cut into
+// kOakLobes lobes a side, the last one the tip; |cos| makes the lobes round and the sinuses,
+// at t = (j + 1/2) / kOakLobes, sharp notches of kOakDepth of the envelope.
+constexpr int kOakLobes = 5;
+constexpr double kOakWidth = 0.65, kOakDepth = 0.55;
+double oak_half_width(double t) {
+  const double lobes = 1 - kOakDepth * (1 - std::fabs(std::cos(kPi * kOakLobes * t)));
+  return kOakWidth * std::pow(t, 0.75) * std::sqrt(1 - t) * lobes;
+}
+
+// Ginkgo: a fan about the petiole, r(phi) = R (1 - e (|phi| / spread)^6 - d max(0, 1 - |phi| / w))
+// for |phi| <= spread from +y: rounded outer corners and a V notch in the middle of the margin.
+// Its highest points are the notch's shoulders, phi = +-w; R puts them at y = 1.
+constexpr double kGinkgoSpread = 75 * kPi / 180, kGinkgoCorner = 0.3;
+constexpr double kGinkgoNotchHalfAngle = 6 * kPi / 180, kGinkgoNotchDepth = 0.3;
+double ginkgo_scale() {
+  const double u = kGinkgoNotchHalfAngle / kGinkgoSpread;
+  return 1 / ((1 - kGinkgoCorner * std::pow(u, 6)) * std::cos(kGinkgoNotchHalfAngle));
+}
+double ginkgo_radius(double phi) {
+  const double a = std::fabs(phi);
+  return ginkgo_scale() * (1 - kGinkgoCorner * std::pow(a / kGinkgoSpread, 6) -
+                           kGinkgoNotchDepth * std::max(0.0, 1 - a / kGinkgoNotchHalfAngle));
+}
+
+// Trifoliate: three elliptic leaflets (semi-axes across, along). The stalk runs from the petiole
+// through the junction on to the terminal leaflet's base (its petiolule); the terminal leaflet
+// ends at y = 1, and the two lateral ones, turned +-kTrifoliateAngle, have their bases
+// kTrifoliateGap from the junction, clear of the stalk and the terminal leaflet.
+constexpr double kTrifoliateJunction = 0.3, kTerminalBase = 0.4, kTrifoliateGap = 0.04, kTrifoliateAngle = 63 * kPi / 180;
+constexpr double kTerminalAcross = 0.14, kTerminalAlong = 0.5 * (1 - kTerminalBase);
+constexpr double kLateralAcross = 0.11, kLateralAlong = 0.26;
+
+// Palmate: seven narrow leaflets fanning out kPalmateStep apart from the junction at the top of
+// the stalk, their bases kPalmateGap from it (the stalk runs on to the middle one's), the middle
+// one reaching y = 1 and the outer ones shorter; each has a blade profile t (1 - t)^1.5 (widest
+// at 0.4, about seven times as long as wide). Each stays inside its own wedge of half angle
+// kPalmateStep / 2 (its half width is below its distance from the junction times sin 13.5
+// degrees), so no two touch.
+constexpr double kPalmateJunction = 0.25, kPalmateGap = 0.03, kPalmateStep = 27 * kPi / 180, kPalmateWidth = 0.38;
+double palmate_length(int k) {  // k = -3 .. 3, 0 the middle
+  static const double relative[4] = {1.0, 0.86, 0.64, 0.4};
+  return relative[std::abs(k)] * (1 - kPalmateJunction - kPalmateGap);
+}
+double palmate_half_width(double t) { return kPalmateWidth * t * std::pow(1 - t, 1.5); }
+
+// Adaptive Simpson's rule of f over [a, b] to an absolute tolerance.
+template <class F>
+double simpson(const F& f, double a, double b, double fa, double fm, double fb, double whole, double tolerance, int depth) {
+  const double m = 0.5 * (a + b), lm = 0.5 * (a + m), rm = 0.5 * (m + b);
+  const double flm = f(lm), frm = f(rm);
+  const double left = (m - a) / 6 * (fa + 4 * flm + fm), right = (b - m) / 6 * (fm + 4 * frm + fb);
+  if (depth <= 0 || std::fabs(left + right - whole) <= 15 * tolerance) return left + right + (left + right - whole) / 15;
+  return simpson(f, a, m, fa, flm, fm, left, tolerance / 2, depth - 1) + simpson(f, m, b, fm, frm, fb, right, tolerance / 2, depth - 1);
+}
+template <class F>
+double integrate(const F& f, double a, double b) {
+  const double fa = f(a), fm = f(0.5 * (a + b)), fb = f(b);
+  return simpson(f, a, b, fa, fm, fb, (b - a) / 6 * (fa + 4 * fm + fb), 1e-13, 50);
+}
+
+// The oak's area, 2 * integral of its half width: no closed form, so adaptive Simpson's rule on
+// the half width itself, piece by piece between the sinuses where it has a corner (the
+// infinite slopes at t = 0 and 1 only make the recursion go deeper there).
+double oak_area() {
+  double area = 0, a = 0;
+  for (int j = 0; j <= kOakLobes; ++j) {
+    const double b = j < kOakLobes ? (j + 0.5) / kOakLobes : 1.0;
+    area += 2 * integrate(oak_half_width, a, b);
+    a = b;
+  }
+  return area;
+}
+
 }  // namespace
 
 const std::vector<std::string>& leaf_shape_names() {
-  static const std::vector<std::string> names{"ellipse", "lanceolate", "heart", "maple", "needles", "round", "fan", "fern"};
+  static const std::vector<std::string> names{"ellipse", "lanceolate", "heart", "maple", "needles", "round", "fan",
+                                              "fern", "oak", "ginkgo", "willow", "trifoliate", "palmate"};
   return names;
 }
 
@@ -80,8 +189,31 @@ double leaf_shape_area(LeafShape shape) {
     case LeafShape::kRound: return kPi * 0.25;
     case LeafShape::kFan: return 0.5 * (100.0 * kPi / 180.0);  // sector of radius 1, 100 degrees
     case LeafShape::kFern: {
-      double area = 0.02;  // the rachis
+      double area = 2 * kStalk;  // the rachis
       for (int i = 0; i < 8; ++i) area += 2 * kPi * fern_leaflet(i) * 0.04;
+      return area;
+    }
+    case LeafShape::kOak: {
+      static const double area = oak_area();
+      return area;
+    }
+    case LeafShape::kGinkgo: {
+      // Twice the integral over phi in [0, S] of r^2 / 2, with r = R (1 - e (phi / S)^6 - d n),
+      // n = max(0, 1 - phi / w), by hand: (1 - e u^6)^2 gives S (1 - 2e/7 + e^2/13); over [0, w]
+      // the notch adds -2d * integral (1 - e u^6) n = -d w + d e w^7 / (28 S^6), and d^2 n^2
+      // adds d^2 w / 3.
+      const double S = kGinkgoSpread, e = kGinkgoCorner, w = kGinkgoNotchHalfAngle, d = kGinkgoNotchDepth;
+      const double R = ginkgo_scale();
+      return R * R * (S * (1 - 2 * e / 7 + e * e / 13) - d * w + d * e * std::pow(w, 7) / (28 * std::pow(S, 6)) + d * d * w / 3);
+    }
+    // 2 a * integral of t^(1/2) (1 - t)^(3/2) = 2 a B(3/2, 5/2) = 2 a pi / 16.
+    case LeafShape::kWillow: return 2 * kWillowWidth * kPi / 16;
+    case LeafShape::kTrifoliate:
+      return 2 * kStalk * kTerminalBase + kPi * (kTerminalAcross * kTerminalAlong + 2 * kLateralAcross * kLateralAlong);
+    case LeafShape::kPalmate: {
+      // Each leaflet: 2 c L^2 * integral of t (1 - t)^(3/2) = 2 c L^2 B(2, 5/2) = 2 c L^2 * 4/35.
+      double area = 2 * kStalk * (kPalmateJunction + kPalmateGap);  // the stalk, up to the middle leaflet
+      for (int k = -3; k <= 3; ++k) area += 2 * kPalmateWidth * palmate_length(k) * palmate_length(k) * 4 / 35;
       return area;
     }
   }
@@ -94,17 +226,26 @@ io::Mesh leaf_outline(LeafShape shape, int resolution) {
   switch (shape) {
     case LeafShape::kEllipse: b.ellipse(0, 0.5, 0.25, 0.5, r + 2); break;
     case LeafShape::kRound: b.ellipse(0, 0.5, 0.5, 0.5, r + 2); break;
-    case LeafShape::kLanceolate: {
-      const int n = r / 2 + 1;  // rows; the petiole and the tip rows hold one triangle each
-      std::uint32_t left = b.add(0, 0), right = left;
-      for (int i = 1; i <= n; ++i) {
-        const double t = static_cast<double>(i) / n, h = lanceolate_half_width(t);
-        const std::uint32_t l = h > 0 ? b.add(-h, t) : b.add(0, t);
-        const std::uint32_t rr = h > 0 ? b.add(h, t) : l;
-        b.triangle(left, right, rr);
-        b.triangle(left, rr, l);
-        left = l, right = rr;
-      }
+    case LeafShape::kLanceolate: b.blade(0, 0, 1, 0, r / 2 + 1, lanceolate_half_width); break;
+    case LeafShape::kWillow: b.blade(0, 0, 1, 0, r / 2 + 1, willow_half_width); break;
+    case LeafShape::kOak: {
+      // Rows on every sinus and lobe tip and between: a multiple of the ten half lobes.
+      const int per_half_lobe = std::max(3, (r + 5) / 10);
+      b.blade(0, 0, 1, 0, 2 * kOakLobes * per_half_lobe, oak_half_width);
+      break;
+    }
+    case LeafShape::kGinkgo: {
+      // The notch's bottom and shoulders are corners of the ring; the rest of the margin, from
+      // the shoulders out to the sides, takes the remaining triangles.
+      // phi runs clockwise from +y, so the ring runs from +spread down to -spread.
+      const int side = std::max(1, (r - 2) / 2);
+      std::vector<double> angles;
+      for (int k = 0; k <= side; ++k) angles.push_back(kGinkgoSpread - (kGinkgoSpread - kGinkgoNotchHalfAngle) * k / side);
+      angles.push_back(0);
+      for (int k = side; k >= 0; --k) angles.push_back(-kGinkgoSpread + (kGinkgoSpread - kGinkgoNotchHalfAngle) * k / side);
+      std::vector<std::pair<double, double>> ring;
+      for (double phi : angles) ring.emplace_back(ginkgo_radius(phi) * std::sin(phi), ginkgo_radius(phi) * std::cos(phi));
+      b.fan(0, 0, ring, false);
       break;
     }
     case LeafShape::kHeart: {
@@ -151,14 +292,32 @@ io::Mesh leaf_outline(LeafShape shape, int resolution) {
       break;
     }
     case LeafShape::kFern: {
-      const std::uint32_t a = b.add(-0.01, 0), c = b.add(0.01, 0), d = b.add(0.01, 1), e = b.add(-0.01, 1);
-      b.triangle(a, c, d);
-      b.triangle(a, d, e);
+      b.stalk(1);  // the rachis
       const int m = std::max(4, r / 4 + 2);  // corners of each of the 16 leaflets
       for (int i = 0; i < 8; ++i) {
         const double y = 0.15 + 0.1 * i, ax = fern_leaflet(i);
-        b.ellipse(0.01 + ax, y, ax, 0.04, m);
-        b.ellipse(-0.01 - ax, y, ax, 0.04, m);
+        b.ellipse(kStalk + ax, y, ax, 0.04, m);
+        b.ellipse(-kStalk - ax, y, ax, 0.04, m);
+      }
+      break;
+    }
+    case LeafShape::kTrifoliate: {
+      b.stalk(kTerminalBase);
+      const int m = std::max(4, r / 2 + 2);  // corners of each of the three leaflets
+      b.ellipse(0, kTerminalBase + kTerminalAlong, kTerminalAcross, kTerminalAlong, m);
+      for (double angle : {-kTrifoliateAngle, kTrifoliateAngle}) {
+        const double reach = kTrifoliateGap + kLateralAlong;
+        b.ellipse(reach * std::sin(angle), kTrifoliateJunction + reach * std::cos(angle), kLateralAcross, kLateralAlong, m, angle);
+      }
+      break;
+    }
+    case LeafShape::kPalmate: {
+      b.stalk(kPalmateJunction + kPalmateGap);
+      const int rows = std::max(3, r / 4 + 1);  // per leaflet
+      for (int k = -3; k <= 3; ++k) {
+        const double angle = k * kPalmateStep;
+        b.blade(kPalmateGap * std::sin(angle), kPalmateJunction + kPalmateGap * std::cos(angle), palmate_length(k), angle, rows,
+                palmate_half_width);
       }
       break;
     }

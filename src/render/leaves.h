@@ -13,9 +13,11 @@
 
 namespace scatree::render {
 
-enum class LeafShape { kEllipse, kLanceolate, kHeart, kMaple, kNeedles, kRound, kFan, kFern };
+// New shapes go at the end, so that the existing ones keep their index and their name.
+enum class LeafShape { kEllipse, kLanceolate, kHeart, kMaple, kNeedles, kRound, kFan, kFern, kOak, kGinkgo, kWillow, kTrifoliate, kPalmate };
 
-// The shape names, in enum order: ellipse lanceolate heart maple needles round fan fern.
+// The shape names, in enum order: ellipse lanceolate heart maple needles round fan fern oak
+// ginkgo willow trifoliate palmate. docs/leaf_shapes.png shows them.
 const std::vector<std::string>& leaf_shape_names();
 LeafShape leaf_shape_from_name(const std::string& name);  // throws RuntimeError for an unknown name
 
@@ -27,9 +29,13 @@ constexpr int kMinLeafResolution = 4, kMaxLeafResolution = 512;
 // One leaf of length 1 in its own plane: the petiole at the origin, the tip towards +y, the
 // width along x, normals +z and UVs (x + 0.5, y). Counter-clockwise seen from +z. Polygons do
 // not overlap one another. `resolution` is the triangle count of the simple shapes (ellipse,
-// round, lanceolate, heart, fan); maple takes about twice as many (a multiple of its five lobes),
-// fern's sixteen leaflets share it, needles are always seven rhombi (14). The polygon's width
-// is scaled so that its area is the exact shape's at every resolution.
+// round, lanceolate, heart, fan, willow; ginkgo rounds it down to even); maple takes about
+// twice as many (a multiple of its five lobes), oak 20k - 2 for k = max(3, (resolution + 5) / 10)
+// (rows on its lobes and sinuses: 58 at 16), fern's sixteen leaflets share it, trifoliate's
+// three leaflets take half of it each, with the stalk 3 max(2, resolution / 2) + 2 (26 at 16),
+// palmate's seven leaflets and stalk 14 max(2, resolution / 4) + 2 (58 at 16), and needles are
+// always seven rhombi (14). The polygon's width is scaled so that its area is the exact shape's
+// at every resolution.
 io::Mesh leaf_outline(LeafShape shape, int resolution = kDefaultLeafResolution);
 // The exact area of the outline leaf_outline approximates (length 1).
 double leaf_shape_area(LeafShape shape);

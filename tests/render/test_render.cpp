@@ -7,6 +7,8 @@
 #include <ImfIntAttribute.h>
 #include <ImfStringAttribute.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -56,13 +58,26 @@ const char* kGraph = R"({
 
 class RenderTest : public test::ScratchTest {};
 
-}  // namespace
 
 // Inside the exact shape (length 1, petiole at the origin, tip towards +y), written from the
 // shapes' definitions, not from the outline code.
+bool inside_ellipse(double x, double y, double cx, double cy, double across, double along, double degrees = 0) {
+  const double a = radians(degrees), u = (x - cx) * std::cos(a) - (y - cy) * std::sin(a),
+               v = (x - cx) * std::sin(a) + (y - cy) * std::cos(a);
+  return (u / across) * (u / across) + (v / along) * (v / along) <= 1;
+}
+// A blade of `length` from (bx, by) turned `degrees` clockwise from +y, of half width
+// length * half_width(t) at t along it.
+template <class HalfWidth>
+bool inside_blade(double x, double y, double bx, double by, double length, double degrees, HalfWidth half_width) {
+  const double a = radians(degrees), t = ((x - bx) * std::sin(a) + (y - by) * std::cos(a)) / length,
+               across = ((x - bx) * std::cos(a) - (y - by) * std::sin(a)) / length;
+  return t >= 0 && t <= 1 && std::fabs(across) <= half_width(t);
+}
+
 bool inside_exact(render::LeafShape shape, double x, double y) {
   switch (shape) {
-    case render::LeafShape::kEllipse: return (x / 0.25) * (x / 0.25) + ((y - 0.5) / 0.5) * ((y - 0.5) / 0.5) <= 1;
+    case render::LeafShape::kEllipse: return inside_ellipse(x, y, 0, 0.5, 0.25, 0.5);
     case render::LeafShape::kRound: return x * x + (y - 0.5) * (y - 0.5) <= 0.25;
     case render::LeafShape::kLanceolate: return y >= 0 && y <= 1 && std::fabs(x) <= 0.9 * y * (1 - y) * (1 - y);
     case render::LeafShape::kHeart: {
@@ -78,8 +93,61 @@ bool inside_exact(render::LeafShape shape, double x, double y) {
       const double cy = 0.5 * (1 - 0.35), r = std::hypot(x, y - cy), t = std::atan2(y - cy, x);
       return r <= 0.5 * (1 + 0.35 * std::cos(5 * (t - kPi / 2)));
     }
-    default: return false;
+    case render::LeafShape::kNeedles: {
+      // Seven rhombi from 0.1 to 1 along -30, -20, ... 30 degrees, 0.04 wide at 0.55.
+      for (int j = 0; j < 7; ++j) {
+        if (inside_blade(x, y, 0, 0, 1, -30 + 10 * j, [](double t) { return t < 0.1 ? -1.0 : 0.02 * (1 - std::fabs(t - 0.55) / 0.45); })) {
+          return true;
+        }
+      }
+      return false;
+    }
+    case render::LeafShape::kFern: {
+      // A rachis 0.02 wide and eight pairs of elliptic leaflets 0.08 tall, 0.44 (1 - i/9) wide.
+      if (std::fabs(x) <= 0.01 && y >= 0 && y <= 1) return true;
+      for (int i = 0; i < 8; ++i) {
+        const double across = 0.22 * (1 - i / 9.0);
+        if (inside_ellipse(std::fabs(x), y, 0.01 + across, 0.15 + 0.1 * i, across, 0.04)) return true;
+      }
+      return false;
+    }
+    case render::LeafShape::kOak:
+      // Obovate envelope 0.65 t^0.75 (1 - t)^0.5 in five lobes a side, sinuses 55% deep.
+      return y >= 0 && y <= 1 &&
+             std::fabs(x) <= 0.65 * std::pow(y, 0.75) * std::sqrt(1 - y) * (1 - 0.55 * (1 - std::fabs(std::cos(5 * kPi * y))));
+    case render::LeafShape::kGinkgo: {
+      // A fan of +-75 degrees about the petiole, r = R (1 - 0.3 (phi/75)^6 - 0.3 max(0, 1 - phi/6))
+      // (phi in degrees from +y), R putting the notch's shoulders at y = 1.
+      const double phi = std::fabs(std::atan2(x, y)) * 180 / kPi;
+      const double R = 1 / ((1 - 0.3 * std::pow(6.0 / 75, 6)) * std::cos(radians(6)));
+      return phi <= 75 && std::hypot(x, y) <= R * (1 - 0.3 * std::pow(phi / 75, 6) - 0.3 * std::max(0.0, 1 - phi / 6));
+    }
+    case render::LeafShape::kWillow: return y >= 0 && y <= 1 && std::fabs(x) <= 0.18 * std::sqrt(y) * std::pow(1 - y, 1.5);
+    case render::LeafShape::kTrifoliate: {
+      // A stalk up to 0.4, through the junction at 0.3; the terminal leaflet 0.28 x 0.6 from 0.4
+      // to 1, the laterals 0.22 x 0.52 at +-63 degrees, their bases 0.04 from the junction.
+      if (std::fabs(x) <= 0.01 && y >= 0 && y <= 0.4) return true;
+      if (inside_ellipse(x, y, 0, 0.7, 0.14, 0.3)) return true;
+      const double s = std::sin(radians(63)), c = std::cos(radians(63));
+      return inside_ellipse(x, y, 0.3 * s, 0.3 + 0.3 * c, 0.11, 0.26, 63) || inside_ellipse(x, y, -0.3 * s, 0.3 + 0.3 * c, 0.11, 0.26, -63);
+    }
+    case render::LeafShape::kPalmate: {
+      // A stalk up to 0.28; seven leaflets 27 degrees apart whose bases sit 0.03 from the junction
+      // at y = 0.25, 0.72 long in the middle and 0.86, 0.64, 0.4 of it outwards, half width
+      // 0.38 t (1 - t)^1.5 of their length.
+      if (std::fabs(x) <= 0.01 && y >= 0 && y <= 0.28) return true;
+      const double relative[4] = {1.0, 0.86, 0.64, 0.4};
+      for (int k = -3; k <= 3; ++k) {
+        const double a = radians(27 * k);
+        if (inside_blade(x, y, 0.03 * std::sin(a), 0.25 + 0.03 * std::cos(a), 0.72 * relative[std::abs(k)], 27 * k,
+                         [](double t) { return 0.38 * t * std::pow(1 - t, 1.5); })) {
+          return true;
+        }
+      }
+      return false;
+    }
   }
+  return false;
 }
 
 bool inside_mesh(const io::Mesh& m, double x, double y) {
@@ -91,50 +159,160 @@ bool inside_mesh(const io::Mesh& m, double x, double y) {
   return false;
 }
 
+std::vector<render::LeafShape> all_leaf_shapes() {
+  std::vector<render::LeafShape> shapes;
+  for (std::size_t k = 0; k < render::leaf_shape_names().size(); ++k) shapes.push_back(static_cast<render::LeafShape>(k));
+  return shapes;
+}
+const std::string& leaf_name(render::LeafShape shape) { return render::leaf_shape_names()[static_cast<std::size_t>(shape)]; }
+
+// A region sampled on a 400 x 400 grid over [-1, 1] x [-0.3, 1.1].
+template <class Inside>
+std::vector<char> sample(const Inside& inside) {
+  std::vector<char> cells;
+  for (int i = 0; i < 400; ++i) {
+    for (int j = 0; j < 400; ++j) cells.push_back(inside(-1 + 2.0 * (i + 0.5) / 400, -0.3 + 1.4 * (j + 0.5) / 400));
+  }
+  return cells;
+}
+std::vector<char> sample(const io::Mesh& m) { return sample([&](double x, double y) { return inside_mesh(m, x, y); }); }
+std::vector<char> sample(render::LeafShape shape) { return sample([&](double x, double y) { return inside_exact(shape, x, y); }); }
+
+// Intersection over union of two sampled regions.
+double overlap(const std::vector<char>& a, const std::vector<char>& b) {
+  std::size_t both = 0, either = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) both += a[k] && b[k], either += a[k] || b[k];
+  return either ? static_cast<double>(both) / either : 0.0;
+}
+
+// Whether two counter-clockwise triangles share interior: no edge of either separates them
+// (touching along an edge or at a corner is not overlapping).
+bool triangles_overlap(const io::Mesh& m, const std::array<std::uint32_t, 3>& s, const std::array<std::uint32_t, 3>& t) {
+  for (const auto* tri : {&s, &t}) {
+    for (int e = 0; e < 3; ++e) {
+      const Vec3d p(m.positions[(*tri)[e]]), q(m.positions[(*tri)[(e + 1) % 3]]);
+      const double nx = q.y - p.y, ny = p.x - q.x;  // outward for counter-clockwise
+      const auto* other = tri == &s ? &t : &s;
+      double nearest = 1e300;
+      for (std::uint32_t v : *other) nearest = std::min(nearest, (m.positions[v].x - p.x) * nx + (m.positions[v].y - p.y) * ny);
+      if (nearest >= -1e-9 * std::hypot(nx, ny)) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 TEST(Leaves, EveryShapeHasItsExactAreaAtEveryResolution) {
   for (int resolution : {4, 8, 16, 64}) {
-    for (std::size_t k = 0; k < render::leaf_shape_names().size(); ++k) {
-      const auto shape = static_cast<render::LeafShape>(k);
-      SCOPED_TRACE(render::leaf_shape_names()[k] + " at " + std::to_string(resolution));
+    for (render::LeafShape shape : all_leaf_shapes()) {
+      SCOPED_TRACE(leaf_name(shape) + " at " + std::to_string(resolution));
       const io::Mesh outline = render::leaf_outline(shape, resolution);
       ASSERT_FALSE(outline.triangles.empty());
       // Widened to the exact area, so a leaf covers the same at any resolution.
       EXPECT_NEAR(mesh_area(outline), render::leaf_shape_area(shape), 1e-5 * render::leaf_shape_area(shape));
       ASSERT_EQ(outline.normals.size(), outline.positions.size());
       ASSERT_EQ(outline.uvs.size(), outline.positions.size());
+      for (std::size_t v = 0; v < outline.positions.size(); ++v) {
+        EXPECT_EQ(outline.normals[v], Vec3f(0, 0, 1));
+        EXPECT_FLOAT_EQ(outline.uvs[v].x, outline.positions[v].x + 0.5f);
+        EXPECT_FLOAT_EQ(outline.uvs[v].y, outline.positions[v].y);
+      }
       // Counter-clockwise seen from +z: every face's normal points up.
       for (const auto& t : outline.triangles) {
         const Vec3d a(outline.positions[t[0]]), b(outline.positions[t[1]]), c(outline.positions[t[2]]);
         ASSERT_GT(((b - a) % (c - a)).z, 0.0);
       }
+      // Length 1 from the petiole: up to y = 1, down to about the petiole (the heart's and the
+      // maple's basal lobes reach below it, to -0.125 and -0.22; needles start 0.1 out), and at
+      // most 1.2 to a side (the ginkgo at 4 triangles, widened most).
+      const auto [low, high] = std::minmax_element(outline.positions.begin(), outline.positions.end(),
+                                                   [](const Vec3f& a, const Vec3f& b) { return a.y < b.y; });
+      EXPECT_GE(low->y, -0.25f);
+      EXPECT_LE(low->y, 0.1f);
+      EXPECT_LE(high->y, 1.0f + 1e-6f);
+      EXPECT_GE(high->y, 0.95f);
+      for (const Vec3f& p : outline.positions) EXPECT_LE(std::fabs(p.x), 1.2f);
+      // No two triangles overlap.
+      for (std::size_t i = 0; i < outline.triangles.size(); ++i) {
+        for (std::size_t j = i + 1; j < outline.triangles.size(); ++j) {
+          ASSERT_FALSE(triangles_overlap(outline, outline.triangles[i], outline.triangles[j])) << "triangles " << i << " and " << j;
+        }
+      }
     }
   }
-  EXPECT_GE(render::leaf_shape_names().size(), 8u);
+  // The overlap test itself: two triangles sharing an edge do not overlap, a third across them does.
+  io::Mesh probe;
+  probe.positions = {Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0), Vec3f(1, 1, 0), Vec3f(0.2f, 0.2f, 0)};
+  EXPECT_FALSE(triangles_overlap(probe, {0, 1, 2}, {1, 3, 2}));
+  EXPECT_TRUE(triangles_overlap(probe, {0, 1, 2}, {4, 1, 3}));
+  EXPECT_EQ(render::leaf_shape_names().size(), 13u);
+  for (render::LeafShape shape : all_leaf_shapes()) EXPECT_EQ(render::leaf_shape_from_name(leaf_name(shape)), shape);
   EXPECT_THROW(render::leaf_shape_from_name("banana"), RuntimeError);
 }
 
-TEST(Leaves, SimpleShapesTakeAtMostSixteenTrianglesAndKeepTheirOutline) {
-  using render::LeafShape;
-  for (LeafShape shape : {LeafShape::kEllipse, LeafShape::kRound, LeafShape::kLanceolate, LeafShape::kHeart, LeafShape::kFan,
-                          LeafShape::kMaple}) {
-    SCOPED_TRACE(render::leaf_shape_names()[static_cast<std::size_t>(shape)]);
-    const io::Mesh outline = render::leaf_outline(shape);
-    if (shape != LeafShape::kMaple) EXPECT_LE(outline.triangles.size(), 16u);
-    else EXPECT_LE(outline.triangles.size(), 40u);
-    // Recognisable: the polygon and the exact shape overlap by at least 90% (intersection over
-    // union, sampled on a 400 x 400 grid over [-1, 1] x [0, 1.2]).
-    std::size_t both = 0, either = 0;
-    for (int i = 0; i < 400; ++i) {
-      for (int j = 0; j < 400; ++j) {
-        const double x = -1 + 2.0 * (i + 0.5) / 400, y = -0.1 + 1.3 * (j + 0.5) / 400;
-        const bool a = inside_exact(shape, x, y), b = inside_mesh(outline, x, y);
-        both += a && b, either += a || b;
-      }
+TEST(Leaves, EveryShapesAreaMatchesAnIndependentIntegralOfItsDefinition) {
+  // The midpoint rule on a 2400 x 1680 grid over [-1, 1] x [-0.3, 1.1] of the exact shape's
+  // indicator: independent of both the outline and the closed forms or Simpson's rule. The
+  // pieces of a compound leaf must not overlap for their areas to add up.
+  for (render::LeafShape shape : all_leaf_shapes()) {
+    SCOPED_TRACE(leaf_name(shape));
+    const int nx = 2400, ny = 1680;
+    const double dx = 2.0 / nx, dy = 1.4 / ny;
+    std::size_t inside = 0;
+    for (int i = 0; i < nx; ++i) {
+      for (int j = 0; j < ny; ++j) inside += inside_exact(shape, -1 + dx * (i + 0.5), -0.3 + dy * (j + 0.5));
     }
-    ASSERT_GT(either, 0u);
-    EXPECT_GT(static_cast<double>(both) / either, 0.9);
+    EXPECT_NEAR(inside * dx * dy, render::leaf_shape_area(shape), 1e-3 * render::leaf_shape_area(shape));
   }
-  EXPECT_EQ(render::leaf_outline(LeafShape::kNeedles).triangles.size(), 14u);
+}
+
+TEST(Leaves, EveryShapeKeepsItsOutlineAndItsTriangleBudget) {
+  using render::LeafShape;
+  // Recognisable: the polygon and the exact shape overlap by at least 90% (intersection over
+  // union) at the default resolution. Widening moves the leaflets of the compound leaves (fern,
+  // palmate) sideways with their own width, so they reach 90% at 64 and 75% at the default.
+  for (LeafShape shape : all_leaf_shapes()) {
+    SCOPED_TRACE(leaf_name(shape));
+    const bool compound = shape == LeafShape::kFern || shape == LeafShape::kPalmate;
+    const std::vector<char> exact = sample(shape);
+    for (int resolution : {render::kDefaultLeafResolution, 64}) {
+      const double shared = overlap(exact, sample(render::leaf_outline(shape, resolution)));
+      EXPECT_GT(shared, compound && resolution == render::kDefaultLeafResolution ? 0.75 : 0.9) << "at " << resolution;
+    }
+  }
+  // The triangle counts leaves.h gives, at several resolutions.
+  for (int r : {4, 7, 16, 33, 64}) {
+    SCOPED_TRACE("resolution " + std::to_string(r));
+    auto count = [r](LeafShape shape) { return static_cast<int>(render::leaf_outline(shape, r).triangles.size()); };
+    for (LeafShape shape : {LeafShape::kEllipse, LeafShape::kRound, LeafShape::kLanceolate, LeafShape::kHeart, LeafShape::kFan,
+                            LeafShape::kWillow}) {
+      EXPECT_LE(count(shape), r) << leaf_name(shape);
+    }
+    EXPECT_EQ(count(LeafShape::kGinkgo), r / 2 * 2);
+    EXPECT_LE(count(LeafShape::kMaple), 2 * r + 8);
+    EXPECT_EQ(count(LeafShape::kOak), 20 * std::max(3, (r + 5) / 10) - 2);
+    EXPECT_EQ(count(LeafShape::kTrifoliate), 3 * std::max(2, r / 2) + 2);
+    EXPECT_EQ(count(LeafShape::kPalmate), 14 * std::max(2, r / 4) + 2);
+    EXPECT_EQ(count(LeafShape::kNeedles), 14);
+  }
+}
+
+TEST(Leaves, EachNewShapeDiffersFromEveryOtherShape) {
+  // The five shapes after the first eight, against all twelve others: their outlines overlap by
+  // less than 75%, or their areas differ by more than 10%.
+  const auto shapes = all_leaf_shapes();
+  std::vector<std::vector<char>> regions;
+  for (render::LeafShape shape : shapes) regions.push_back(sample(render::leaf_outline(shape)));
+  for (std::size_t a = 8; a < shapes.size(); ++a) {
+    for (std::size_t b = 0; b < shapes.size(); ++b) {
+      if (a == b) continue;
+      SCOPED_TRACE(leaf_name(shapes[a]) + " against " + leaf_name(shapes[b]));
+      const double shared = overlap(regions[a], regions[b]);
+      const double area_ratio = render::leaf_shape_area(shapes[a]) / render::leaf_shape_area(shapes[b]);
+      EXPECT_TRUE(shared < 0.75 || std::fabs(area_ratio - 1) > 0.1) << "overlap " << shared << ", area ratio " << area_ratio;
+    }
+  }
 }
 
 skeleton::Skeleton leafy_stick() {
