@@ -119,5 +119,8 @@ add_test(NAME Studio.RefusesForeignRequestsAndServesTheGraphApi
 add_test(NAME Studio.PageShowsTheTreeAndRegrowsItOnASliderEdit
          COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/studio/check_browser.py
                  $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/studio_browser_check)
+add_test(NAME Studio.ViewportLayersGizmosRendersAndGallery
+         COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/studio/check_tools.py
+                 $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/studio_tools_check)
 set_tests_properties(Studio.RefusesForeignRequestsAndServesTheGraphApi Studio.PageShowsTheTreeAndRegrowsItOnASliderEdit
-                     PROPERTIES TIMEOUT 300)
+                     Studio.ViewportLayersGizmosRendersAndGallery PROPERTIES TIMEOUT 600)

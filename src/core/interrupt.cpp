@@ -21,6 +21,7 @@ constexpr int kMaxTemporaryFiles = 256;
 constexpr std::size_t kMaxPath = 4096;
 
 std::atomic<int> g_signals{0};
+std::atomic<bool> g_cancelled{false};
 // Written under g_table_mutex, read by the signal handler: a slot is published by setting its
 // flag after the path is complete, so the handler never reads a half-written path.
 char g_paths[kMaxTemporaryFiles][kMaxPath];
@@ -55,7 +56,13 @@ void install_interrupt_handlers() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
-bool interrupted() { return g_signals.load(std::memory_order_relaxed) > 0; }
+bool interrupted() { return g_signals.load(std::memory_order_relaxed) > 0 || g_cancelled.load(std::memory_order_relaxed); }
+
+bool signalled() { return g_signals.load(std::memory_order_relaxed) > 0; }
+
+void cancel_work() { g_cancelled.store(true); }
+
+void clear_cancellation() { g_cancelled.store(false); }
 
 void throw_if_interrupted() {
   if (interrupted()) throw Interrupted();

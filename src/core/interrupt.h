@@ -10,7 +10,15 @@
 namespace scatree {
 
 void install_interrupt_handlers();
+// True after a signal, or while work is cancelled (cancel_work).
 bool interrupted();
+// True after SIGINT/SIGTERM only: the process itself must stop.
+bool signalled();
+// A front end that runs one piece of work at a time (the studio's cooks) stops the one under way:
+// interrupted() is true, so the work unwinds with Interrupted as after Ctrl-C, and wait_for_child
+// stops a child group, until clear_cancellation(). No signal is raised and nothing else is killed.
+void cancel_work();
+void clear_cancellation();
 // Throws scatree::Interrupted once a signal has arrived.
 void throw_if_interrupted();
 

@@ -6,11 +6,20 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cctype>
+#include <charconv>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <set>
+#include <unordered_map>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -19,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/random_batch.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -29,6 +39,7 @@
 #include "houdini_like_graph/limits.h"
 #include "houdini_like_graph/suggest.h"
 #include "io/input.h"
+#include "render/image.h"
 
 namespace scatree::studio {
 namespace {
@@ -42,10 +53,36 @@ struct Forbidden : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A cook that a newer cook request replaced before it started (409).
+// A cook that a newer cook request replaced (409): before it started, or while it ran
+// (`stopped_early` when the engine stopped it part-way).
 struct Superseded : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  Superseded(const std::string& what, bool ran, bool stopped) : std::runtime_error(what), was_running(ran), stopped_early(stopped) {}
+  bool was_running = false, stopped_early = false;
 };
+
+bool process_signalled() { return signalled(); }
+
+// Standard base64 of raw bytes: the large arrays (points, meshes, images) travel as typed arrays.
+std::string base64(const void* data, std::size_t size) {
+  static const char* const kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  std::string out;
+  out.reserve((size + 2) / 3 * 4);
+  for (std::size_t i = 0; i < size; i += 3) {
+    const unsigned a = bytes[i], b = i + 1 < size ? bytes[i + 1] : 0, c = i + 2 < size ? bytes[i + 2] : 0;
+    const unsigned triple = (a << 16) | (b << 8) | c;
+    out += kAlphabet[(triple >> 18) & 63];
+    out += kAlphabet[(triple >> 12) & 63];
+    out += i + 1 < size ? kAlphabet[(triple >> 6) & 63] : '=';
+    out += i + 2 < size ? kAlphabet[triple & 63] : '=';
+  }
+  return out;
+}
+
+template <class T>
+std::string base64_of(const std::vector<T>& values) {
+  return base64(values.data(), values.size() * sizeof(T));
+}
 
 constexpr std::size_t kMaxRequestBytes = 1 << 20;
 
@@ -123,33 +160,126 @@ const char* content_type(const fs::path& path) {
   return "application/octet-stream";
 }
 
+// A float as the double of its shortest decimal form, so that JSON carries "0.3" for 0.3f rather
+// than the 17 digits of its exact value: half the bytes, and the same float when read back.
+double shortest(float value) {
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  *result.ptr = '\0';
+  return std::strtod(buffer, nullptr);
+}
+
 json skeleton_arrays(const skeleton::Skeleton& s) {
   json positions = json::array(), parent = json::array(), radius = json::array(), born = json::array(),
        depth = json::array(), tree = json::array();
   for (std::size_t i = 0; i < s.positions.size(); ++i) {
-    for (int axis = 0; axis < 3; ++axis) positions.push_back(static_cast<float>(s.positions[i][axis]));
+    for (int axis = 0; axis < 3; ++axis) positions.push_back(shortest(static_cast<float>(s.positions[i][axis])));
     parent.push_back(s.parent[i]);
-    radius.push_back(i < s.radius.size() ? s.radius[i] : 0.0f);
+    radius.push_back(i < s.radius.size() ? shortest(s.radius[i]) : 0.0);
     born.push_back(i < s.born.size() ? s.born[i] : 0);
     depth.push_back(i < s.depth.size() ? s.depth[i] : 0);
     tree.push_back(i < s.tree.size() ? s.tree[i] : 0);
   }
-  return {{"positions", positions}, {"parent", parent}, {"radius", radius},
-          {"born", born},           {"depth", depth},   {"tree", tree}};
+  json leaf_positions = json::array(), leaf_scale = json::array();
+  for (const skeleton::LeafSpot& leaf : s.leaves) {
+    for (int axis = 0; axis < 3; ++axis) leaf_positions.push_back(shortest(leaf.position[axis]));
+    leaf_scale.push_back(shortest(leaf.scale));
+  }
+  return {{"positions", positions}, {"parent", parent}, {"radius", radius}, {"born", born}, {"depth", depth}, {"tree", tree},
+          {"leaves", {{"positions", leaf_positions}, {"scale", leaf_scale}}}};
+}
+
+// The attraction points a growth node read, and which of them are still alive: a point is alive
+// when no node of the grown skeleton lies within its kill distance (its own, or the growth node's
+// `kill_distance` for points that carry none). The engine does not report which points died, so
+// the studio works it out from the result, on a grid of cells as wide as the largest distance.
+json points_arrays(const io::PointCloud& points, const skeleton::Skeleton& grown, double node_kill_distance) {
+  std::vector<float> positions(points.size() * 3);
+  std::vector<std::int32_t> cloud(points.size());
+  std::vector<std::uint8_t> alive(points.size(), 1);
+  double reach = node_kill_distance;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    for (int axis = 0; axis < 3; ++axis) positions[3 * i + axis] = points.positions[i][axis];
+    cloud[i] = points.cloud[i];
+    if (points.kill_distance[i] > 0) reach = std::max(reach, static_cast<double>(points.kill_distance[i]));
+  }
+  std::size_t killed = 0;
+  if (reach > 0 && grown.size() > 0) {
+    auto cell_of = [reach](double v) { return static_cast<std::int64_t>(std::floor(v / reach)); };
+    auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+      return (static_cast<std::uint64_t>(x) * 73856093u) ^ (static_cast<std::uint64_t>(y) * 19349663u) ^ (static_cast<std::uint64_t>(z) * 83492791u);
+    };
+    std::unordered_multimap<std::uint64_t, std::int32_t> cells;
+    cells.reserve(grown.size());
+    for (std::size_t n = 0; n < grown.size(); ++n) {
+      const Vec3d& p = grown.positions[n];
+      cells.emplace(key(cell_of(p[0]), cell_of(p[1]), cell_of(p[2])), static_cast<std::int32_t>(n));
+    }
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const double kill = points.kill_distance[i] > 0 ? points.kill_distance[i] : node_kill_distance;
+      const Vec3d p(points.positions[i][0], points.positions[i][1], points.positions[i][2]);
+      const std::int64_t cx = cell_of(p[0]), cy = cell_of(p[1]), cz = cell_of(p[2]);
+      bool dead = false;
+      for (std::int64_t dx = -1; dx <= 1 && !dead; ++dx)
+        for (std::int64_t dy = -1; dy <= 1 && !dead; ++dy)
+          for (std::int64_t dz = -1; dz <= 1 && !dead; ++dz) {
+            auto [begin, end] = cells.equal_range(key(cx + dx, cy + dy, cz + dz));
+            for (auto it = begin; it != end && !dead; ++it) {
+              const Vec3d& q = grown.positions[it->second];
+              const double d2 = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+              dead = d2 <= kill * kill;
+            }
+          }
+      if (dead) {
+        alive[i] = 0;
+        ++killed;
+      }
+    }
+  }
+  return {{"count", points.size()}, {"killed", killed}, {"positions", base64_of(positions)}, {"cloud", base64_of(cloud)},
+          {"alive", base64_of(alive)}};
+}
+
+json mesh_arrays(const io::Mesh& mesh) {
+  std::vector<float> positions(mesh.positions.size() * 3);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    for (int axis = 0; axis < 3; ++axis) positions[3 * i + axis] = mesh.positions[i][axis];
+  }
+  std::vector<std::uint32_t> indices(mesh.triangles.size() * 3);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int corner = 0; corner < 3; ++corner) indices[3 * t + corner] = mesh.triangles[t][corner];
+  }
+  return {{"vertices", mesh.positions.size()}, {"triangles", mesh.triangles.size()}, {"positions", base64_of(positions)},
+          {"indices", base64_of(indices)}};
+}
+
+// The first node upstream of `start` (breadth first, `start` included) that `match` accepts.
+const graph::GraphNode* upstream(const graph::Graph& g, const std::string& start, const std::function<bool(const graph::GraphNode&)>& match) {
+  std::deque<std::string> queue = {start};
+  std::set<std::string> seen;
+  while (!queue.empty()) {
+    const graph::GraphNode* node = g.find(queue.front());
+    queue.pop_front();
+    if (!node || !seen.insert(node->name).second) continue;
+    if (match(*node)) return node;
+    for (const graph::Connection& connection : node->inputs) queue.push_back(connection.upstream);
+  }
+  return nullptr;
+}
+
+std::string png_data_url(const fs::path& png) { 
+  const std::string bytes = io::read_input_file(png);
+  return "data:image/png;base64," + base64(bytes.data(), bytes.size());
 }
 
 // The graph being edited: the file as read with the page's edits applied, and the checked graph
-// they give. Cooks run one at a time (the engine's cancellation is the process-wide Ctrl-C flag,
-// which cannot stop one cook alone); a cook request that a newer one overtakes while it waits is
-// dropped without cooking.
+// they give. Cooks, renders and random draws run one at a time. A newer cook request cancels the
+// one under way (through the engine's cancellation, where it has one) and drops the ones waiting.
 class Studio {
  public:
-  explicit Studio(const ServeOptions& options)
-      : path_(fs::absolute(options.graph).lexically_normal()), display_path_(options.graph.string()), vars_(options.vars) {
-    graph_ = build(options.sets);  // the parse errors, with file and line, come from here
-    file_ = ordered_json::parse(io::read_input_file(path_));
-    for (const std::string& set : options.sets) record(set);
-    sets_ = options.sets;
+  explicit Studio(const ServeOptions& options) : vars_(options.vars) {
+    open_file(options.graph.string(), options.sets);
+    served_folder_ = graph_.folder;
     if (options.cache_folder) {
       cache_ = fs::absolute(*options.cache_folder);
     } else {
@@ -161,13 +291,14 @@ class Studio {
     out_ = graph_.vars.contains("OUT") && graph_.vars["OUT"].is_string()
                ? fs::absolute(graph_.folder / graph_.vars["OUT"].get<std::string>()).lexically_normal()
                : graph_.folder / "out";
+    std::random_device device;
+    random_seed_ = 1 + static_cast<long long>(device() % 1000000);
   }
 
   ~Studio() {
-    if (temporary_cache_) {
-      std::error_code ec;
-      fs::remove_all(cache_, ec);
-    }
+    std::error_code ec;
+    if (temporary_cache_) fs::remove_all(cache_, ec);
+    if (!session_.empty()) fs::remove_all(session_, ec);
   }
 
   json graph_json() {
@@ -196,6 +327,8 @@ class Studio {
             {"display", display},
             {"edits", sets_},
             {"nodes", nodes},
+            {"gallery", gallery_},
+            {"current", current_},
             {"catalogue", graph::catalogue_json()}};
   }
 
@@ -216,55 +349,167 @@ class Studio {
       if (set.rfind(key, 0) != 0) sets.push_back(set);
     }
     sets.push_back(assignment);
-    graph::Graph checked = build(sets);
+    graph::Graph checked = build(display_path_, sets);
     graph_ = std::move(checked);
     sets_ = std::move(sets);
     record(assignment);
     return {{"ok", true}, {"node", node}, {"param", param}, {"value", graph_.find(node)->params[param]}};
   }
 
-  // {node, frame?}: cooks one node (the cache makes a re-cook cook only what changed). Returns its
-  // report entry, every entry of the run, and a skeleton's arrays.
+  // {node, frame?, points?, bounds_of?}: cooks one node (the cache makes a re-cook cook only what changed).
+  // Returns its report entry, every entry of the run, and the layers the viewport draws: the
+  // skeleton (the node's own, or the nearest one upstream of it), with `points` the attraction
+  // points its growth read (with cloud ids and which died), and a mesh's positions and triangles.
   json cook(const json& body) {
     const std::string name = string_field(body, "node");
-    const std::uint64_t ticket = ++newest_cook_;
+    return exclusive([&](graph::Graph& g) {
+      const graph::GraphNode* node = g.find(name);
+      if (!node) throw GraphError("studio request: no node named '" + graph::shortened(name) + "'" + graph::did_you_mean(name, g.node_names()));
+      if (node->spec->is_output()) {
+        throw GraphError("studio request: '" + name + "' (" + node->type + ") writes files; the studio cooks the nodes before it, "
+                         "and `scatree run --node " + name + "` writes them");
+      }
+      const int frame = frame_of(body, g);
+      const graph::GraphNode* skeleton_node =
+          upstream(g, name, [](const graph::GraphNode& n) { return n.output == graph::DataKind::kSkeleton && !n.spec->is_output(); });
+      const graph::GraphNode* grow_node =
+          skeleton_node ? upstream(g, skeleton_node->name, [](const graph::GraphNode& n) { return n.type == "sca_grow"; }) : nullptr;
+      const graph::GraphNode* points_node = nullptr;
+      if (grow_node && body.value("points", false)) {
+        for (const graph::Connection& connection : grow_node->inputs) {
+          if (connection.port == 0) points_node = g.find(connection.upstream);
+        }
+      }
+      graph::RunOptions options;
+      options.outputs = {name};
+      for (const graph::GraphNode* extra : {skeleton_node, grow_node, points_node}) {
+        if (extra && std::find(options.outputs.begin(), options.outputs.end(), extra->name) == options.outputs.end()) {
+          options.outputs.push_back(extra->name);
+        }
+      }
+      // `bounds_of`: nodes upstream whose report entries (with their bounds) the page asks for.
+      if (body.contains("bounds_of") && body["bounds_of"].is_array()) {
+        for (const json& wanted : body["bounds_of"]) {
+          if (!wanted.is_string()) continue;
+          const std::string other = wanted.get<std::string>();
+          const bool above = upstream(g, name, [&](const graph::GraphNode& n) { return n.name == other; }) != nullptr;
+          if (above && std::find(options.outputs.begin(), options.outputs.end(), other) == options.outputs.end()) options.outputs.push_back(other);
+        }
+      }
+      options.frames = {frame};
+      options.cache_folder = cache_;
+      graph::Evaluator evaluator(g, options);
+      evaluator.plan();
+      json report = evaluator.run();
+      json entry;
+      for (const json& e : report["nodes"]) {
+        if (e["name"] == name) entry = e;
+      }
+      json answer = {{"node", name}, {"frame", frame}, {"entry", entry}, {"entries", report["nodes"]}};
+      const graph::DataPtr data = evaluator.result_of(name, frame);
+      if (skeleton_node) {
+        const graph::DataPtr skeleton_data = evaluator.result_of(skeleton_node->name, frame);
+        if (skeleton_data && skeleton_data->kind() == graph::DataKind::kSkeleton) {
+          answer["skeleton"] = skeleton_arrays(static_cast<const graph::SkeletonData&>(*skeleton_data).skeleton());
+          answer["skeleton_node"] = skeleton_node->name;
+        }
+      }
+      if (grow_node && points_node) {
+        const graph::DataPtr grown = evaluator.result_of(grow_node->name, frame), points = evaluator.result_of(points_node->name, frame);
+        if (grown && points && grown->kind() == graph::DataKind::kSkeleton && points->kind() == graph::DataKind::kPoints) {
+          answer["points"] = points_arrays(static_cast<const graph::PointsData&>(*points).points(),
+                                           static_cast<const graph::SkeletonData&>(*grown).skeleton(), node_kill_distance(report, *grow_node));
+          answer["points"]["node"] = points_node->name;
+          answer["points"]["grow_node"] = grow_node->name;
+        }
+      }
+      if (data && data->kind() == graph::DataKind::kMesh) {
+        answer["mesh"] = mesh_arrays(static_cast<const graph::MeshData&>(*data).mesh());
+      } else if (data && data->kind() == graph::DataKind::kInstances) {
+        answer["mesh"] = mesh_arrays(static_cast<const graph::InstancesData&>(*data).flattened()->mesh());
+      }
+      return answer;
+    });
+  }
+
+  // {node, frame?}: renders a rop_preview (Embree) or rop_povray node at the current parameters
+  // into a temporary folder inside $OUT, and answers the image as a PNG data URL (POV-Ray's EXR
+  // tone-mapped to PNG as `scatree` writes its PNGs).
+  json render(const json& body) {
+    const std::string name = string_field(body, "node");
+    return exclusive([&](graph::Graph& g) {
+      graph::GraphNode* node = g.find(name);
+      if (!node) throw GraphError("studio request: no node named '" + graph::shortened(name) + "'" + graph::did_you_mean(name, g.node_names()));
+      if (node->type != "rop_preview" && node->type != "rop_povray") {
+        throw GraphError("studio request: '" + name + "' (" + node->type + ") is not a rop_preview or rop_povray node");
+      }
+      const int frame = frame_of(body, g);
+      const fs::path folder = session_folder() / ("render_" + std::to_string(++renders_));
+      fs::create_directories(folder);
+      const fs::path image = folder / (name + (node->type == "rop_povray" ? ".exr" : ".png"));
+      node->params["path"] = image.string();
+      graph::RunOptions options;
+      options.outputs = {name};
+      options.frames = {frame};
+      options.cache_folder = cache_;
+      options.force = true;
+      graph::Evaluator evaluator(g, options);
+      evaluator.plan();
+      json report = evaluator.run();
+      fs::path png = image;
+      if (image.extension() == ".exr") {
+        png.replace_extension(".png");
+        render::write_png(png, render::read_exr(image));
+      }
+      const render::Image picture = render::read_png(png);
+      json entry;
+      for (const json& e : report["nodes"]) {
+        if (e["name"] == name) entry = e;
+      }
+      return json{{"node", name}, {"frame", frame}, {"entry", entry}, {"entries", report["nodes"]}, {"width", picture.width},
+                  {"height", picture.height}, {"image", png_data_url(png)}};
+    });
+  }
+
+  // {}: draws a new tree as `scatree random` does (one tree of a batch, with its redraws and its
+  // preview as the thumbnail), keeps it in the session's gallery and opens it.
+  json randomize(const json&) {
+    json item = exclusive([&](graph::Graph&) {
+      const int index = ++draws_;
+      cli::RandomSettings settings;
+      settings.count = 1;
+      settings.seed = random_seed_ + index;
+      settings.out = session_folder() / ("random_" + std::to_string(index));
+      settings.width = 240;
+      settings.height = 180;
+      settings.max_redraws = 2;
+      cli::run_random_batch(settings);
+      const fs::path graph_file = settings.out / "tree_0001.json";
+      return json{{"seed", settings.seed}, {"path", graph_file.string()}, {"thumbnail", png_data_url(settings.out / "tree_0001.png")}};
+    });
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    item["id"] = static_cast<int>(gallery_.size()) + 1;
+    gallery_.push_back(item);
+    open_file(item["path"].get<std::string>(), {});
+    current_ = item["id"];
+    return item;
+  }
+
+  // {id}: opens a tree of the gallery (0: the graph `serve` was started on) as the current graph;
+  // its edits start afresh.
+  json open(const json& body) {
+    if (!body.is_object() || !body.contains("id") || !body["id"].is_number_integer()) throw GraphError("studio request: expected \"id\" as a whole number");
+    const int id = body["id"].get<int>();
     std::lock_guard<std::mutex> cook_lock(cook_mutex_);
-    if (ticket != newest_cook_.load()) throw Superseded("a newer cook request replaced this one");
-    const auto start = std::chrono::steady_clock::now();
-    graph::Graph g;
-    {
-      std::lock_guard<std::mutex> lock(state_mutex_);
-      g = graph_;
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    if (id == 0) {
+      open_file(served_path_, served_sets_);
+    } else {
+      if (id < 0 || id > static_cast<int>(gallery_.size())) throw GraphError("studio request: no tree " + std::to_string(id) + " in the gallery");
+      open_file(gallery_[id - 1]["path"].get<std::string>(), {});
     }
-    const graph::GraphNode* node = g.find(name);
-    if (!node) throw GraphError("studio request: no node named '" + graph::shortened(name) + "'" + graph::did_you_mean(name, g.node_names()));
-    if (node->spec->is_output()) {
-      throw GraphError("studio request: '" + name + "' (" + node->type + ") writes files; the studio cooks the nodes before it, "
-                       "and `scatree run --node " + name + "` writes them");
-    }
-    int frame = g.frame_start;
-    if (body.contains("frame")) {
-      if (!body["frame"].is_number_integer()) throw GraphError("studio request: \"frame\" must be a whole number");
-      frame = body["frame"].get<int>();
-    }
-    graph::RunOptions options;
-    options.outputs = {name};
-    options.frames = {frame};
-    options.cache_folder = cache_;
-    graph::Evaluator evaluator(g, options);
-    evaluator.plan();
-    json report = evaluator.run();
-    json entry;
-    for (const json& e : report["nodes"]) {
-      if (e["name"] == name) entry = e;
-    }
-    json answer = {{"node", name}, {"frame", frame}, {"entry", entry}, {"entries", report["nodes"]}};
-    const graph::DataPtr data = evaluator.result_of(name, frame);
-    if (data && data->kind() == graph::DataKind::kSkeleton) {
-      answer["skeleton"] = skeleton_arrays(static_cast<const graph::SkeletonData&>(*data).skeleton());
-    }
-    answer["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return answer;
+    current_ = id;
+    return {{"ok", true}, {"id", id}, {"path", display_path_}};
   }
 
   // {path?}: writes the graph, edits applied, as 2-space JSON (the scenes' own formatting, so an
@@ -279,14 +524,15 @@ class Studio {
       bytes = file_.dump(2) + "\n";
     }
     std::lock_guard<std::mutex> cook_lock(cook_mutex_);  // no evaluator holds the graph file as an input
+    clear_cancellation();
     write_file_atomically(target, bytes);
     log_info("wrote " + target.string());
     return {{"ok", true}, {"path", target.string()}, {"bytes", bytes.size()}};
   }
 
  private:
-  graph::Graph build(const std::vector<std::string>& sets) const {
-    graph::Graph g = graph::parse_graph_file(display_path_);
+  graph::Graph build(const std::string& path, const std::vector<std::string>& sets) const {
+    graph::Graph g = graph::parse_graph_file(path);
     for (const std::string& var : vars_) graph::apply_var(g, var);
     for (const std::string& set : sets) graph::apply_set(g, set);
     graph::check_graph(g);
@@ -295,6 +541,101 @@ class Studio {
     graph::Evaluator plan_only(g, every_node);  // resolves every parameter: range and expression errors
     plan_only.plan();
     return g;
+  }
+
+  // Makes `path` the graph being edited, with `sets` applied (the parse errors, with file and line,
+  // come from here). The caller holds state_mutex_, or is the constructor.
+  void open_file(const std::string& path, const std::vector<std::string>& sets) {
+    graph::Graph g = build(path, sets);
+    ordered_json file = ordered_json::parse(io::read_input_file(fs::absolute(path)));
+    graph_ = std::move(g);
+    file_ = std::move(file);
+    path_ = fs::absolute(path).lexically_normal();
+    display_path_ = path;
+    sets_.clear();
+    for (const std::string& set : sets) record(set);
+    sets_ = sets;
+    if (served_path_.empty()) {
+      served_path_ = path;
+      served_sets_ = sets;
+    }
+  }
+
+  // Runs `work` on a copy of the graph as the one cook of the moment. A newer request cancels it
+  // while it runs (Superseded, 409), or drops it before it starts.
+  template <class Work>
+  json exclusive(Work&& work) {
+    const std::uint64_t ticket = ++newest_cook_;
+    {
+      std::lock_guard<std::mutex> lock(running_mutex_);
+      if (running_) cancel_work();
+    }
+    std::unique_lock<std::mutex> cook_lock(cook_mutex_);
+    if (ticket != newest_cook_.load()) throw Superseded("a newer cook request replaced this one", false, false);
+    {
+      std::lock_guard<std::mutex> lock(running_mutex_);
+      clear_cancellation();
+      running_ = true;
+    }
+    auto finish = [&] {
+      std::lock_guard<std::mutex> lock(running_mutex_);
+      running_ = false;
+      clear_cancellation();
+    };
+    const auto start = std::chrono::steady_clock::now();
+    graph::Graph g;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      g = graph_;
+    }
+    json answer;
+    try {
+      answer = work(g);
+    } catch (const Interrupted&) {
+      finish();
+      if (process_signalled()) throw;
+      throw Superseded("cancelled: a newer cook request stopped this one", true, true);
+    } catch (...) {
+      finish();
+      throw;
+    }
+    finish();
+    if (ticket != newest_cook_.load()) throw Superseded("cancelled: a newer cook request came while this one ran", true, false);
+    answer["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return answer;
+  }
+
+  static int frame_of(const json& body, const graph::Graph& g) {
+    if (!body.contains("frame")) return g.frame_start;
+    if (!body["frame"].is_number_integer()) throw GraphError("studio request: \"frame\" must be a whole number");
+    return body["frame"].get<int>();
+  }
+
+  // The growth node's kill distance as it grew with: its report gives each cloud's, and a cloud
+  // whose points carry none grew with the node's. Else the parameter as written, or its default.
+  static double node_kill_distance(const json& report, const graph::GraphNode& grow) {
+    for (const json& e : report["nodes"]) {
+      if (e.value("name", "") != grow.name || !e.contains("output") || !e["output"].contains("clouds")) continue;
+      for (const json& cloud : e["output"]["clouds"]) {
+        if (cloud.value("kill_distance_from", "") == "sca_grow" && cloud["kill_distance"].is_number()) return cloud["kill_distance"].get<double>();
+      }
+    }
+    if (grow.params.contains("kill_distance") && grow.params["kill_distance"].is_number()) return grow.params["kill_distance"].get<double>();
+    for (const auto& spec : grow.spec->params) {
+      if (spec.name == "kill_distance" && spec.default_value.is_number()) return spec.default_value.get<double>();
+    }
+    return 0.0;
+  }
+
+  // A temporary folder in $OUT for renders and random draws, made on first use, removed at exit.
+  fs::path session_folder() {
+    if (session_.empty()) {
+      fs::create_directories(out_);
+      std::string pattern = (out_ / "studio-XXXXXX").string();
+      if (!::mkdtemp(pattern.data())) throw RuntimeError("cannot create a temporary folder in " + out_.string());
+      session_ = pattern;
+    }
+    return session_;
   }
 
   // Copies an applied edit into the file's JSON, as apply_set parsed it.
@@ -318,7 +659,7 @@ class Studio {
     for (const char c : requested) {
       if (static_cast<unsigned char>(c) < 0x20 || c == '\\' || c == '%') throw Forbidden("control characters, backslashes and % are refused in paths");
     }
-    fs::path root = graph_.folder;
+    fs::path root = served_folder_;
     std::string rest = requested;
     if (rest.rfind("$OUT/", 0) == 0) {
       root = out_;
@@ -338,6 +679,16 @@ class Studio {
 
   fs::path path_;
   std::string display_path_;
+  std::string served_path_;  // the graph `serve` was started on, and its --set edits
+  std::vector<std::string> served_sets_;
+  fs::path served_folder_;  // with $OUT, where Save as may write
+  fs::path session_;
+  json gallery_ = json::array();
+  int current_ = 0;  // 0: the served graph; else a gallery id
+  int renders_ = 0, draws_ = 0;
+  long long random_seed_ = 1;
+  std::mutex running_mutex_;
+  bool running_ = false;
   std::vector<std::string> vars_;
   std::vector<std::string> sets_;  // the edits, as --set assignments, one per parameter
   ordered_json file_;
@@ -440,7 +791,7 @@ void serve(const ServeOptions& options) {
       } catch (const Forbidden& e) {
         send_json(response, 403, {{"error", e.what()}});
       } catch (const Superseded& e) {
-        send_json(response, 409, {{"error", e.what()}, {"superseded", true}});
+        send_json(response, 409, {{"error", e.what()}, {"superseded", true}, {"cancelled", e.was_running}, {"stopped_early", e.stopped_early}});
       } catch (const GraphError& e) {
         send_json(response, 400, {{"error", e.what()}});
       } catch (const std::exception& e) {
@@ -452,12 +803,15 @@ void serve(const ServeOptions& options) {
   server.Post("/api/set", api([&](const json& body) { return studio.set(body); }));
   server.Post("/api/cook", api([&](const json& body) { return studio.cook(body); }));
   server.Post("/api/save", api([&](const json& body) { return studio.save(body); }));
+  server.Post("/api/render", api([&](const json& body) { return studio.render(body); }));
+  server.Post("/api/random", api([&](const json& body) { return studio.randomize(body); }));
+  server.Post("/api/open", api([&](const json& body) { return studio.open(body); }));
 
   std::cout << "http://" << (options.host == "0.0.0.0" ? "127.0.0.1" : options.host) << suffix << "/?token=" << token << std::endl;
 
   std::atomic<bool> done{false};
   std::thread watcher([&] {
-    while (!done.load() && !interrupted()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    while (!done.load() && !process_signalled()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     server.stop();
   });
   server.listen_after_bind();

@@ -104,7 +104,8 @@ try:
     names = list(json.loads(original)["nodes"].keys())
     check(status == 200 and [n["name"] for n in answer["nodes"]] == names, f"GET /api/graph lists the scene's nodes: {status}")
     tree = next(n for n in answer["nodes"] if n["name"] == "tree")
-    check(tree["params"]["segment_length"] == 0.04 and tree["inputs"] == [{"from": "attractors", "port": "attractors"}],
+    check(tree["params"]["segment_length"] == 0.04 and
+          tree["inputs"] == [{"from": json.loads(original)["nodes"]["tree"]["inputs"]["attractors"], "port": "attractors"}],
           f"the tree node's params and wire: {tree}")
     check(any(spec["name"] == "sca_grow" for spec in answer["catalogue"]), "the catalogue comes with it")
     check(answer["display"] == "radii", f"the displayed node is the last skeleton: {answer['display']}")
@@ -136,27 +137,56 @@ try:
     status, answer, _ = server.request("POST", "/api/cook", {"node": "skeleton"})
     check(status == 400 and "writes files" in answer["error"], f"an output node is not cooked: {status} {answer}")
 
-    # Cooks run one at a time; of two that wait behind a running one, the older is dropped (409).
+    # Cooks run one at a time. A newer cook request cancels the one running (409, "cancelled") and
+    # drops the ones waiting (409); neither is an error at a parameter (400).
     results = {}
 
     def cook_in_background(key, node):
-        results[key] = server.request("POST", "/api/cook", {"node": node})[0]
+        results[key] = server.request("POST", "/api/cook", {"node": node})[:2]
 
     slow = threading.Thread(target=cook_in_background, args=("running", "tubes"))
     slow.start()
-    time.sleep(0.15)
+    time.sleep(0.3)
     waiting = [threading.Thread(target=cook_in_background, args=(key, "tree")) for key in ("older", "newer")]
     for thread in waiting:
         thread.start()
         time.sleep(0.1)
     for thread in [slow, *waiting]:
         thread.join()
-    check(results["running"] == 200 and sorted([results["older"], results["newer"]]) == [200, 409],
-          f"a cook overtaken while it waits is dropped: {results}")
+    running_status, running_body = results["running"]
+    check(running_status == 409 and running_body.get("cancelled") is True and running_body.get("superseded") is True,
+          f"the running cook is cancelled by a newer one: {running_status} {running_body}")
+    print(f"  (the cancelled cook {'stopped part-way' if running_body.get('stopped_early') else 'ran to its end: the engine has no per-cook cancellation'})")
+    check(results["older"][0] == 409 and results["older"][1].get("superseded") is True and results["newer"][0] == 200,
+          f"of two cooks behind it, the older is dropped and the newer cooks: {results['older'][0]} {results['newer'][0]}")
 
     # Saved without edits, the file is byte for byte the one read.
     status, answer, _ = server.request("POST", "/api/save", {})
     check(status == 200 and open(graph, "rb").read() == original, f"save without edits is byte-identical: {status} {answer}")
+
+    # A burst of edits, each with its cook, as a slider dragged fast sends them: every superseded
+    # cook answers 409, and the last edit's tree is the one served, as the CLI grows it.
+    burst = [0.0411, 0.0437, 0.0463, 0.0489, 0.0515]
+    results = {}
+    threads = []
+    for k, value in enumerate(burst):
+        status, answer, _ = server.request("POST", "/api/set", {"node": "tree", "param": "segment_length", "value": value})
+        check(status == 200, f"burst edit {value}: {status}")
+        threads.append(threading.Thread(target=cook_in_background, args=(k, "radii")))
+        threads[-1].start()
+        time.sleep(0.03)
+    for thread in threads:
+        thread.join()
+    statuses = [results[k][0] for k in range(len(burst))]
+    check(all(s in (200, 409) for s in statuses) and statuses[-1] == 200 and
+          all(results[k][1].get("superseded") for k in range(len(burst)) if results[k][0] == 409),
+          f"a burst of {len(burst)} edits: every cook answers 200 or 409 (superseded), the last 200: {statuses}")
+    subprocess.run([scatree, "run", graph, "--node", "radii", "--set", f"tree.segment_length={burst[-1]}", "--report", report_path, "--quiet"],
+                   check=True)
+    run_nodes = next(e for e in json.load(open(report_path))["nodes"] if e["name"] == "radii")["output"]["nodes"]
+    served = len(results[len(burst) - 1][1]["skeleton"]["parent"])
+    check(served == run_nodes, f"the burst ends with the last edit's tree: {served} nodes, the CLI {run_nodes}")
+    status, _, _ = server.request("POST", "/api/set", {"node": "tree", "param": "segment_length", "value": 0.04})
 
     # The set → cook round trip of the displayed skeleton, as the page makes it.
     times = []

@@ -23,5 +23,9 @@ async function call(method, path, body) {
 
 export const getGraph = () => call('GET', '/api/graph');
 export const setParam = (node, param, value) => call('POST', '/api/set', { node, param, value });
-export const cook = (node, frame) => call('POST', '/api/cook', { node, frame });
+export const cook = (node, frame, points, boundsOf) => call('POST', '/api/cook', { node, frame, points, bounds_of: boundsOf });
 export const save = () => call('POST', '/api/save', {});
+export const saveAs = (path) => call('POST', '/api/save', { path });
+export const render = (node, frame) => call('POST', '/api/render', { node, frame });
+export const randomize = () => call('POST', '/api/random', {});
+export const open = (id) => call('POST', '/api/open', { id });
