@@ -68,8 +68,8 @@ NodeSpec declare_rop_povray() {
       .param(param::int2("resolution", {640, 360}, "image width and height").at_least(1).at_most(16384).in("pixels"))
       .param(param::choice("quality", "preview", {"preview", "final"}, "radiosity, light samples and antialiasing preset"))
       .param(param::integer("strips", 0, "horizontal strips a frame renders in, each its own POV-Ray process after a shared "
-                                          "radiosity prepass, up to --threads at once; 0 for auto: 1 for preview, one per 180 rows "
-                                          "(at most 8) for final. Part of the picture: another count moves the radiosity "
+                                          "radiosity prepass, up to --threads at once; 0 for auto: one per 360 rows for preview, one per "
+                                          "180 rows for final (at least 1, at most 8). Part of the picture: another count moves the radiosity "
                                           "samples of thin twigs and leaves slightly (about 0.04% of the mean luminance); "
                                           "--threads and --jobs never change a byte. A farm on many cores may raise it")
                  .at_least(0).at_most(64))
@@ -78,6 +78,10 @@ NodeSpec declare_rop_povray() {
                  .in("world units"))
       .param(param::integer("max_faces", 400000, "face budget for the bark: bigger meshes are decimated first (POV-Ray "
                                                  "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
+                 .at_least(0).at_most(1000000000))
+      .param(param::integer("preview_max_faces", 150000, "the bark's face budget at quality preview (and max_faces if that is "
+                                                         "lower): a preview frame spends much of its time parsing the bark; "
+                                                         "0 for max_faces alone")
                  .at_least(0).at_most(1000000000))
       .param(param::choice("ground", "lowest", {"lowest", "origin", "none"},
                            "the shadow-catching ground disc: under the lowest point of the bark, at y = 0, or none"))
@@ -112,7 +116,11 @@ NodeSpec declare_rop_povray() {
       if (c.input(1)->kind() == DataKind::kInstances) leaves.instances = &c.input_as<InstancesData>(1).instances();
       else leaves.mesh = &c.input_as<MeshData>(1).mesh();
     }
-    const auto budget = static_cast<std::size_t>(c.integer("max_faces"));
+    auto budget = static_cast<std::size_t>(c.integer("max_faces"));
+    if (const auto preview_budget = static_cast<std::size_t>(c.integer("preview_max_faces"));
+        c.text("quality") == "preview" && preview_budget > 0 && (budget == 0 || preview_budget < budget)) {
+      budget = preview_budget;
+    }
     const fs::path exr = c.path("path");
     const fs::path folder = exr.parent_path();
     const std::string stem = shared_stem(exr);

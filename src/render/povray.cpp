@@ -771,7 +771,9 @@ class StripSlots {
 
 int auto_strip_count(const std::string& quality, int width, int height) {
   (void)width;
-  if (quality != "final") return 1;
+  // A preview's radiosity is cheap, so a second parse of the scene pays off only on a big frame:
+  // one strip per 360 rows (720 rows: 2). A final frame: one per 180 rows.
+  if (quality != "final") return std::clamp(height / 360, 1, 8);
   return std::clamp(height / 180, 1, 8);
 }
 

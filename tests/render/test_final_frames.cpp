@@ -386,3 +386,33 @@ TEST_F(Framing, RangeFramesTheWholeShotAlikeAndAFarmTaskAgrees) {
   EXPECT_NEAR((alone.position - cameras[0].position).length(), 0.0, 1e-6);
   EXPECT_NEAR((alone.look_at - cameras[0].look_at).length(), 0.0, 1e-6);
 }
+
+// A preview frame parses a bark decimated to preview_max_faces; a final frame keeps max_faces'.
+TEST_F(FinalFrames, APreviewFrameParsesABarkWithinItsOwnFaceBudget) {
+  auto faces_in_include = [&]() -> long {
+    for (const auto& entry : fs::directory_iterator(dir_ / "out")) {
+      if (entry.path().extension() != ".inc") continue;
+      const std::string text = test::read_text(entry.path());
+      const auto at = text.find("face_indices {");
+      return at == std::string::npos ? -1 : std::stol(text.substr(at + 14));
+    }
+    return -1;
+  };
+  auto faces_of_bark = [&](const json& report) -> long {
+    for (const auto& entry : report["nodes"]) {
+      if (entry["name"] == "bark") return entry["output"]["faces"].get<long>();
+    }
+    return -1;
+  };
+  tree_graph(R"("resolution": [32, 24], "keep_scene": true, "quality": "final")");
+  const long full = faces_of_bark(run({"--frame", "1"}));
+  ASSERT_GT(full, 4000);
+  EXPECT_EQ(faces_in_include(), full);
+  fs::remove_all(dir_ / "out");
+  const long budget = full / 2;
+  tree_graph(R"("resolution": [32, 24], "keep_scene": true, "quality": "preview", "preview_max_faces": )" + std::to_string(budget));
+  run({"--frame", "1"});
+  const long preview_faces = faces_in_include();
+  EXPECT_GT(preview_faces, budget / 2);
+  EXPECT_LE(preview_faces, budget);
+}
