@@ -76,6 +76,10 @@ add_test(NAME Farm.TemplateChecksAndRunsThreeFramesFromTheCache
          COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_farm.py
                  $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/farm_check)
 
+add_test(NAME Farm.RandomBatchInChunksIsTheLocalBatch
+         COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/farm/check_random_farm.py
+                 $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/random_farm_check)
+
 # Every scene in scenes/ is a smoke test, run small (DETAIL 0.25, one frame) and checked for what it shows.
 foreach(scene default topiary spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral grow wind)
   add_test(NAME Scene.${scene}

@@ -34,4 +34,20 @@ struct FarmTemplate {
 
 FarmTemplate job_template(const FarmSettings& settings);
 
+// `scatree random --farm`: a job whose Draw step draws and cooks the batch's trees in chunks (each
+// task `scatree random --trees A-B`, through the shared cache, into the shared output folder), and
+// whose Summary step writes batch.json and contact.png from them (`--summarize`).
+struct RandomFarmSettings {
+  std::filesystem::path folder;   // where the template is written
+  std::filesystem::path scatree;  // the executable every worker runs
+  std::filesystem::path output;   // the batch's folder, absolute
+  std::filesystem::path cache;    // the shared cache, absolute
+  std::string name;
+  int count = 8;
+  int chunk = 4;                  // trees per Draw task
+  std::vector<std::string> args;  // the batch's own options (--seed, --style, --detail, ...), for every step
+};
+
+FarmTemplate random_job_template(const RandomFarmSettings& settings);
+
 }  // namespace scatree::cli

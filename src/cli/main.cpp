@@ -177,6 +177,14 @@ int main(int argc, char** argv) {
   random->add_option("--max-redraws", random_settings.max_redraws, "redraws of a tree that stalls before reaching its clouds")
       ->check(CLI::Range(0, 100));
   random->add_option("--resolution", random_resolution, "preview width and height")->expected(2)->check(CLI::Range(16, 8192));
+  std::string random_trees, random_cache, random_farm;
+  int random_chunk = 4;
+  bool random_summarize = false;
+  random->add_option("--trees", random_trees, "draw only trees A-B of the batch (a farm task); the summary waits for --summarize");
+  random->add_flag("--summarize", random_summarize, "write batch.json and contact.png from the trees already drawn in --out");
+  random->add_option("--cache", random_cache, "the on-disk cache the trees cook through");
+  random->add_option("--farm", random_farm, "write an Open Job Description template that draws the batch in chunks, instead of drawing it");
+  random->add_option("--chunk", random_chunk, "with --farm: trees per Draw task")->check(CLI::Range(1, 100000));
 
   GraphOptions farm_options;
   std::string farm_out, farm_frames, farm_cache;
@@ -260,7 +268,47 @@ int main(int argc, char** argv) {
       refuse_input(random_settings.out, "--out");
       if (random_resolution.size() == 2) random_settings.width = random_resolution[0], random_settings.height = random_resolution[1];
       random_settings.jobs = threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency());
+      if (!random_cache.empty()) random_settings.cache = fs::absolute(random_cache).lexically_normal();
+      if (!random_farm.empty()) {
+        cli::RandomFarmSettings farm_settings;
+        std::error_code exe_error;
+        farm_settings.scatree = fs::canonical("/proc/self/exe", exe_error);
+        if (exe_error) farm_settings.scatree = fs::absolute(argv[0]).lexically_normal();
+        farm_settings.folder = fs::absolute(random_farm).parent_path().lexically_normal();
+        farm_settings.output = random_settings.out;
+        farm_settings.cache = random_settings.cache.empty() ? random_settings.out / "cache" : random_settings.cache;
+        farm_settings.name = "scatree random " + random_settings.out.filename().string();
+        farm_settings.count = random_settings.count;
+        farm_settings.chunk = random_chunk;
+        char detail[32];
+        std::snprintf(detail, sizeof(detail), "%.17g", random_settings.detail);
+        farm_settings.args = {"--seed", std::to_string(random_settings.seed), "--style", random_settings.style, "--detail", detail,
+                              "--max-redraws", std::to_string(random_settings.max_redraws), "--resolution",
+                              std::to_string(random_settings.width), std::to_string(random_settings.height)};
+        const cli::FarmTemplate job = cli::random_job_template(farm_settings);
+        fs::create_directories(farm_settings.folder);
+        write_file_atomically(random_farm, job.yaml);
+        for (const std::string& missing : job.without_default) {
+          log_warning(random_farm + ": " + missing.substr(0, missing.find('=')) + " lies outside the template's folder, where Open "
+                      "Job Description allows no default; submit with -p " + missing);
+        }
+        log_info("wrote " + random_farm + " (" + std::to_string(random_settings.count) + " trees, " + std::to_string(random_chunk) +
+                 " per Draw task)");
+        return 0;
+      }
+      if (!random_trees.empty()) {
+        const std::vector<int> range = parse_frames(std::nullopt, random_trees);
+        random_settings.first = range.front(), random_settings.last = range.back();
+      }
+      random_settings.summarize_only = random_summarize;
       const int stalled = cli::run_random_batch(random_settings);
+      if (random_settings.last > 0 && !random_summarize &&
+          (random_settings.first > 1 || random_settings.last < random_settings.count)) {
+        std::cout << "random trees " << random_settings.first << "-" << random_settings.last << " of " << random_settings.count
+                  << " in " << random_settings.out.string() << (stalled ? ", " + std::to_string(stalled) + " still stalled" : std::string())
+                  << "\n";
+        return 0;
+      }
       std::cout << "random batch in " << random_settings.out.string() << ": " << random_settings.count << " trees"
                 << (stalled ? ", " + std::to_string(stalled) + " still stalled" : std::string()) << ", contact sheet "
                 << (random_settings.out / "contact.png").string() << "\n";

@@ -11,6 +11,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "io/input.h"
 #include "core/log.h"
 #include "core/random.h"
 #include "houdini_like_graph/evaluator.h"
@@ -182,6 +183,12 @@ json draw_graph(RandomStream& random, const std::string& name, const std::string
           {"nodes", nodes}};
 }
 
+std::string tree_name(int i) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "tree_%04d", i);
+  return name;
+}
+
 const json* entry_of(const json& report, const std::string& node) {
   for (const auto& e : report["nodes"]) {
     if (e["name"] == node) return &e;
@@ -195,15 +202,16 @@ int run_random_batch(const RandomSettings& settings) {
   if (settings.style != "clouds" && settings.style != "self-generating" && settings.style != "mixed") {
     throw GraphError("command line (--style " + settings.style + "): expected clouds, self-generating or mixed");
   }
+  const int last = settings.last > 0 ? settings.last : settings.count;
+  if (settings.first < 1 || settings.first > last || last > settings.count) {
+    throw GraphError("command line (--trees " + std::to_string(settings.first) + "-" + std::to_string(last) +
+                     "): expected trees within 1-" + std::to_string(settings.count) + " (--count)");
+  }
   fs::create_directories(settings.out);
-  std::vector<fs::path> previews;
-  json batch = json::array();
   int stalled_trees = 0;
-  for (int i = 1; i <= settings.count; ++i) {
+  for (int i = settings.first; i <= last && !settings.summarize_only; ++i) {
     throw_if_interrupted();
-    char name_buffer[32];
-    std::snprintf(name_buffer, sizeof(name_buffer), "tree_%04d", i);
-    const std::string name = name_buffer;
+    const std::string name = tree_name(i);
     const fs::path graph_path = settings.out / (name + ".json");
     json redraws = json::array();
     json info;
@@ -223,6 +231,7 @@ int run_random_batch(const RandomSettings& settings) {
       options.frames = {1};
       options.outputs = {"preview"};
       options.jobs = settings.jobs;
+      if (!settings.cache.empty()) options.cache_folder = settings.cache;
       graph::Evaluator evaluator(graph, options);
       const json report = evaluator.run();
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
@@ -257,14 +266,29 @@ int run_random_batch(const RandomSettings& settings) {
       log_warning(name + " still stalls after " + std::to_string(settings.max_redraws) + " redraws; kept, marked stalled in its info file");
     }
     write_file_atomically(settings.out / (name + ".info.json"), info.dump(2) + "\n");
-    previews.push_back(settings.out / (name + ".png"));
-    batch.push_back({{"name", name}, {"attempts", info["attempt"].get<int>() + 1}, {"stalled", info["stalled"]},
-                     {"reached", info["reached"]}, {"nodes", info["skeleton"]["nodes"]}, {"seconds", info["seconds"]}});
     log_info("random: " + name + " (" + std::to_string(info["skeleton"]["nodes"].get<long long>()) + " nodes, " +
              std::to_string(redraws.size()) + " redraws)");
   }
+  if (!settings.summarize_only && (settings.first > 1 || last < settings.count)) return stalled_trees;
+
+  // The summary, from what every tree left on disk: the same whether one process drew them all
+  // or a farm's tasks drew them in chunks.
   std::vector<render::Image> images;
-  for (const auto& p : previews) images.push_back(render::read_png(p));
+  json batch = json::array();
+  int stalled_in_batch = 0;
+  for (int i = 1; i <= settings.count; ++i) {
+    const std::string name = tree_name(i);
+    const fs::path info_path = settings.out / (name + ".info.json");
+    if (!fs::exists(info_path)) {
+      throw RuntimeError(info_path.string() + " is missing: tree " + std::to_string(i) + " of the batch was not drawn (run its chunk)");
+    }
+    const json info = json::parse(io::read_input_file(info_path));
+    stalled_in_batch += info["stalled"].get<bool>();
+    batch.push_back({{"name", name}, {"attempts", info["attempt"].get<int>() + 1}, {"stalled", info["stalled"]},
+                     {"reached", info["reached"]}, {"nodes", info["skeleton"]["nodes"]}, {"seconds", info["seconds"]}});
+    images.push_back(render::read_png(settings.out / (name + ".png")));
+  }
+  stalled_trees = stalled_in_batch;
   render::write_png(settings.out / "contact.png", render::contact_sheet(images, 0, std::min(320, settings.width)));
   write_file_atomically(settings.out / "batch.json",
                         json({{"seed", settings.seed}, {"style", settings.style}, {"count", settings.count}, {"detail", settings.detail},

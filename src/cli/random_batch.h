@@ -17,10 +17,18 @@ struct RandomSettings {
   int max_redraws = 5;          // draws after the first, per tree
   int width = 480, height = 360;
   int jobs = 1;
+  // A chunk of the batch (a farm task): trees first..last (0: count). Every tree's draw depends
+  // only on the seed and its number, so chunks make the trees a whole batch makes.
+  int first = 1, last = 0;
+  // Only the summary: contact.png and batch.json from the trees already in `out` (the farm's
+  // last step). Without it, the summary is written when the range covers the whole batch.
+  bool summarize_only = false;
+  std::filesystem::path cache;  // the on-disk cache the trees cook through; empty for none
 };
 
 // Writes, for every tree, <out>/tree_NNNN.json, .png and .info.json, then <out>/contact.png and
-// <out>/batch.json. Returns the number of trees that still stalled after every redraw.
+// <out>/batch.json (from the trees' info files). Returns the number of trees that still stalled
+// after every redraw, among those it drew (or, summarizing, among them all).
 int run_random_batch(const RandomSettings& settings);
 
 }  // namespace scatree::cli
