@@ -23,7 +23,7 @@ struct NodeSpec;
 
 // Budgets from the command line that no graph may exceed.
 struct Limits {
-  std::uint64_t max_voxels = 2'000'000'000ULL;  // per grid, over its bounding box (--max-voxels)
+  std::uint64_t max_voxels = 1'200'000'000ULL;  // per grid (--max-voxels); a tube level set's peak is about 14 bytes a voxel
   std::uint64_t max_points = 100'000'000ULL;    // per point cloud, after merging and spawning (--max-points)
   std::uint64_t max_nodes = 50'000'000ULL;      // per grown skeleton (--max-nodes)
 };

@@ -46,7 +46,7 @@ add_executable(bench_growth bench/bench_growth.cpp)
 target_link_libraries(bench_growth PRIVATE scatree_sca benchmark::benchmark)
 set_target_properties(bench_growth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-scatree_test(test_tubes tubes/test_tubes.cpp tubes/test_tree_quality.cpp)
+scatree_test(test_tubes tubes/test_tubes.cpp tubes/test_tree_quality.cpp tubes/test_voxel_bound.cpp)
 target_link_libraries(test_tubes PRIVATE scatree_tubes scatree_sca scatree_volume scatree_skeleton scatree_io scatree_meshing)
 
 # Output files checked with Python libraries (installed into build/venv by tools/setup).

@@ -38,7 +38,7 @@ NodeSpec declare_vdb_from_skeleton() {
     tubes::TubeReport report;
     volume::LevelSet level_set = tubes::skeleton_to_level_set(tree, s, &report);
     return level_set_data(std::move(level_set), {{"segments", report.segments}, {"clamped_nodes", report.clamped_nodes},
-                                                 {"fillet", s.fillet}});
+                                                 {"fillet", s.fillet}, {"voxel_bound", report.voxel_bound}});
   });
   return spec;
 }

@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
   run->add_flag("--force", force, "render frames and previews that are up to date (their scatree:scene stamp) again");
   graph::Limits limits;
   const CLI::Range budget(std::uint64_t{1}, std::uint64_t{1'000'000'000'000'000ULL}, "a whole number from 1 to 1e15");
-  run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, checked before allocating (default 2000000000, for 24 GB)")
+  run->add_option("--max-voxels", limits.max_voxels, "voxel budget per grid, checked before allocating: a dense grid's box, or a tube level set's bound on its active voxels (default 1200000000: about 17 GB at a tube level set's peak, for 24 GB)")
       ->check(budget);
   run->add_option("--max-points", limits.max_points, "point budget per cloud, after merging and spawning (default 100000000)")
       ->check(budget);

@@ -2,6 +2,7 @@
 add_library(scatree_tubes STATIC
   bark_uvs.cpp
   tubes.cpp
+  voxel_bound.cpp
 )
 target_link_libraries(scatree_tubes PUBLIC scatree_skeleton scatree_volume PRIVATE OpenVDB::openvdb TBB::tbb)
 # sqrt without errno and no FP traps, so the eight-voxel distance loop runs in vector registers; the results are

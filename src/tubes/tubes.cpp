@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/text.h"
+#include "tubes/voxel_bound.h"
 #include "volume/level_set_grid.h"
 
 namespace scatree::tubes {
@@ -149,25 +150,18 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
       segments.push_back({tree.positions[i], tree.positions[i], radius[i], radius[i]});
     }
   }
-  // The budget counts the voxels of the blocks each segment's band box covers: an upper bound of
-  // what the grid will hold, found before anything is allocated (a tree's bounding box would
-  // refuse reasonable trees, since a tree fills little of it).
   auto block_of = [&](double x) { return static_cast<std::int64_t>(std::floor(x / vs)) >> 3; };
   auto band_box = [&](const Segment& g, Vec3d& smin, Vec3d& smax) {
     const double r = std::max(g.ra, g.rb) + background;
     smin = Vec3d(std::min(g.a.x, g.b.x) - r, std::min(g.a.y, g.b.y) - r, std::min(g.a.z, g.b.z) - r);
     smax = Vec3d(std::max(g.a.x, g.b.x) + r, std::max(g.a.y, g.b.y) + r, std::max(g.a.z, g.b.z) + r);
   };
-  double estimate = 0.0;
-  for (const Segment& g : segments) {
-    Vec3d smin, smax;
-    band_box(g, smin, smax);
-    estimate += static_cast<double>(block_of(smax.x) - block_of(smin.x) + 1) * static_cast<double>(block_of(smax.y) - block_of(smin.y) + 1) *
-                static_cast<double>(block_of(smax.z) - block_of(smin.z) + 1) * kBlock * kBlock * kBlock;
-  }
-  if (!(estimate <= static_cast<double>(grid.max_voxels))) {
-    throw RuntimeError("the skeleton's level set would need up to " + format_number(estimate) +
-                       " voxels, over the budget of " + format_number(static_cast<double>(grid.max_voxels)) +
+  // The budget: an upper bound of the active voxels, from the segments' band shells and the
+  // joints' spheres (voxel_bound.cpp has the proof), found before anything is allocated.
+  const double bound = active_voxel_bound(tree, radius, vs, grid.half_width, fillet);
+  if (!(bound <= static_cast<double>(grid.max_voxels))) {
+    throw RuntimeError("the skeleton's level set would hold up to " + format_number(bound) +
+                       " active voxels, over the budget of " + format_number(static_cast<double>(grid.max_voxels)) +
                        " (--max-voxels); use a larger voxel size");
   }
 
@@ -333,6 +327,7 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
     report->segments = segments.size();
     report->clamped_nodes = clamped;
     report->voxel_size = vs;
+    report->voxel_bound = bound;
   }
   return level_set;
 }

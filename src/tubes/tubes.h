@@ -27,6 +27,7 @@ struct TubeReport {
   std::size_t segments = 0;
   std::size_t clamped_nodes = 0;  // radii raised to the min_twig_voxels floor
   double voxel_size = 0.0;
+  double voxel_bound = 0.0;  // the budget's upper bound of the active voxels (never below them)
 };
 
 // Throws RuntimeError for an empty skeleton, a non-finite position, a radius <= 0 (naming the

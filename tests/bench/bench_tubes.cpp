@@ -4,6 +4,11 @@
 //   bench_tubes                     timings (Google Benchmark)
 //   bench_tubes --peak=scatree|openvdb   one run, peak memory
 //   bench_tubes --quality           active voxels, faces, watertightness and accuracy of both
+//   bench_tubes --budget            the voxel budget's bound against the active voxels, fillet off and on
+//   bench_tubes --budget=hero       the same on the hero tree (issue 18): bench_growth's 1M-point
+//                                   workload, pipe_radii tip 0.002 (exponent 2.4), vdb_from_skeleton's
+//                                   defaults (voxel the thinnest radius / 1.6, fillet the thinnest
+//                                   radius); minutes and several GB
 #include <benchmark/benchmark.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
@@ -11,6 +16,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 
@@ -136,6 +142,43 @@ void quality(const char* name, const io::Mesh& mesh, std::uint64_t active) {
               100.0 * test::sharp_edge_fraction(mesh, 40.0));
 }
 
+// bench_growth's 1M workload with pipe_radii's default exponent.
+skeleton::Skeleton hero_tree() {
+  io::PointCloud points;
+  RandomStream random(1, "ball");
+  points.reserve(1'000'000);
+  while (points.size() < 1'000'000) {
+    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+    if (q.length2() > 1) continue;
+    points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), 0.1f, 0.02f, 1.0f, 0.0f, 0);
+  }
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0.45)};
+  sca::GrowthSettings settings;
+  settings.segment_length = 0.01;
+  settings.influence_radius = 0.1;
+  settings.kill_distance = 0.02;
+  settings.max_iterations = 100000;
+  skeleton::PipeSettings pipe;
+  pipe.tip_radius = 0.002;
+  return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+}
+
+void budget(const skeleton::Skeleton& s, double voxel, double fillet) {
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = voxel;
+  settings.grid.max_voxels = 20'000'000'000ULL;
+  settings.fillet = fillet;
+  tubes::TubeReport report;
+  const auto start = std::chrono::steady_clock::now();
+  const volume::LevelSet level_set = tubes::skeleton_to_level_set(s, settings, &report);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double active = static_cast<double>(level_set.active_voxels());
+  std::printf("nodes=%zu voxel=%g fillet=%g bound=%.0f active_voxels=%.0f bound/active=%.3f level_set_s=%.1f peak_memory_mb=%.0f\n",
+              s.size(), report.voxel_size, fillet, report.voxel_bound, active, report.voxel_bound / active, seconds, peak_mb());
+}
+
 }  // namespace
 
 BENCHMARK(BM_ScatreeTubes)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -156,6 +199,16 @@ int main(int argc, char** argv) {
       const double before = peak_mb();
       openvdb_route();
       std::printf("BM_OpenVdbParticlesToLevelSet peak_memory_mb=%.0f (growth before it: %.0f)\n", peak_mb(), before);
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--budget") == 0) {
+      for (double fillet : {0.0, 0.002}) budget(tree(), kVoxel, fillet);
+      return 0;
+    }
+    if (std::strcmp(argv[i], "--budget=hero") == 0) {
+      const skeleton::Skeleton s = hero_tree();
+      const float thinnest = *std::min_element(s.radius.begin(), s.radius.end());
+      budget(s, 0.0, thinnest);  // voxel 0: automatic
       return 0;
     }
     if (std::strcmp(argv[i], "--quality") == 0) {
