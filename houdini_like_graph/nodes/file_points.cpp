@@ -8,7 +8,7 @@ namespace {
 NodeSpec declare_file_points() {
   NodeSpec spec("file_points",
                 "Reads attraction points from PLY (a vertex element; the attributes influence_radius, kill_distance, "
-                "weight, leaf_chance and cloud are kept where present) or from XYZ text. The parameters below fill in "
+                "weight, leaf_chance, cloud, target_tree, target_order_min and target_order_max are kept where present) or from XYZ text. The parameters below fill in "
                 "what the file lacks.");
   spec.outputs(DataKind::kPoints)
       .param(param::input_file("path", "", "point file; relative paths are relative to the graph file ($HIP)")

@@ -8,7 +8,7 @@ namespace {
 
 NodeSpec declare_rop_skeleton() {
   return NodeSpec("rop_skeleton",
-                  "Writes a skeleton: .ply holds a vertex element (x y z radius parent depth tree; parent -1 at a root), "
+                  "Writes a skeleton: .ply holds a vertex element (x y z radius parent depth order tree; parent -1 at a root, order the branch order), "
                   "an edge element and a leaf element; .obj holds one polyline per unbranched run.")
       .input("skeleton", {DataKind::kSkeleton}, "the skeleton to write")
       .outputs(DataKind::kNone)

@@ -33,10 +33,14 @@ nlohmann::json effective_cloud_settings(const io::PointCloud& points, const sca:
     double low = std::numeric_limits<double>::infinity(), high = -std::numeric_limits<double>::infinity();
     void add(double v) { low = std::min(low, v), high = std::max(high, v); }
     nlohmann::json json() const { return low == high ? nlohmann::json(low) : nlohmann::json::array({low, high}); }
+    nlohmann::json integers() const {
+      const auto a = static_cast<long long>(low), b = static_cast<long long>(high);
+      return a == b ? nlohmann::json(a) : nlohmann::json::array({a, b});
+    }
   };
   struct Cloud {
     std::size_t points = 0, own_influence = 0, own_kill = 0;
-    Range influence, kill;
+    Range influence, kill, target_tree, order_min, order_max;
   };
   std::map<std::int32_t, Cloud> clouds;
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -46,16 +50,26 @@ nlohmann::json effective_cloud_settings(const io::PointCloud& points, const sca:
     cloud.own_kill += points.kill_distance[i] > 0;
     cloud.influence.add(sca::rules::influence_of(points, i, s));
     cloud.kill.add(sca::rules::kill_of(points, i, s));
+    cloud.target_tree.add(points.target_tree[i]);
+    cloud.order_min.add(points.target_order_min[i]);
+    cloud.order_max.add(points.target_order_max[i]);
   }
   auto source = [](std::size_t own, std::size_t all) { return own == 0 ? "sca_grow" : own == all ? "points" : "mixed"; };
   nlohmann::json out = nlohmann::json::array();
   for (const auto& [id, cloud] : clouds) {
-    out.push_back({{"cloud", id},
-                   {"points", cloud.points},
-                   {"influence_radius", cloud.influence.json()},
-                   {"influence_radius_from", source(cloud.own_influence, cloud.points)},
-                   {"kill_distance", cloud.kill.json()},
-                   {"kill_distance_from", source(cloud.own_kill, cloud.points)}});
+    nlohmann::json entry = {{"cloud", id},
+                            {"points", cloud.points},
+                            {"influence_radius", cloud.influence.json()},
+                            {"influence_radius_from", source(cloud.own_influence, cloud.points)},
+                            {"kill_distance", cloud.kill.json()},
+                            {"kill_distance_from", source(cloud.own_kill, cloud.points)}};
+    // Targets only where the cloud has some, so the report of a cloud without them is as it was.
+    if (cloud.target_tree.high != io::kAnyTree) entry["target_tree"] = cloud.target_tree.integers();
+    if (cloud.order_min.high > 0 || cloud.order_max.low != io::kAnyOrder) {
+      entry["target_order_min"] = cloud.order_min.integers();
+      entry["target_order_max"] = cloud.order_max.integers();
+    }
+    out.push_back(entry);
   }
   return out;
 }
@@ -71,7 +85,8 @@ NodeSpec declare_sca_grow() {
   NodeSpec spec("sca_grow",
                 "Grows a branch skeleton into attraction points by space colonization (Runions et al. 2007) with the "
                 "seed thesis's extensions: trunk, wobble, dynamic segment length and bias, per-point settings, "
-                "obstacles, several competing roots, self-generating clouds and leaf spots. Rules: docs/growth.md.");
+                "obstacles, several competing roots, self-generating clouds, leaf spots, branching angles, a "
+                "limit on branch order and clouds that target some trees or orders. Rules: docs/growth.md.");
   spec.input("attractors", {DataKind::kPoints}, "attraction points, with their per-point settings")
       .optional_input("roots", {DataKind::kPoints}, "one tree grows from each point; default: the `root` parameter")
       .optional_input("obstacles", {DataKind::kLevelSet}, "a level set the tree never enters")
@@ -94,6 +109,13 @@ NodeSpec declare_sca_grow() {
       .param(param::integer("max_iterations", 1000, "stop after this many iterations").at_least(1).at_most(10000000))
       .param(param::integer("max_nodes", 2000000, "stop adding nodes at this count").at_least(1).at_most(1000000000))
       .param(param::integer("max_children", 0, "children a node may have; 0 for no limit").at_least(0).at_most(1000))
+      .param(param::vec2("branch_angle_range", {0, 180},
+                         "the angle between a new branch (a node's second or later child) and its parent segment; a "
+                         "direction outside is bent onto the nearer bound; [0, 180] for off")
+                 .at_least(0).at_most(180).in("degrees"))
+      .param(param::integer("max_order", 0, "no node of a higher branch order (forks from the root at which it left "
+                                            "the main axis; skeleton attribute `order`); 0 for no limit")
+                 .at_least(0).at_most(1000000))
       .param(param::flag("self_generate", false, "when growth stalls, spawn a new cloud ahead of a tip (up to max_clouds)"))
       .param(param::integer("max_clouds", 4, "self-generated clouds at most").at_least(0).at_most(10000))
       .param(param::choice("shape", "sphere", {"sphere", "box"}, "shape of self-generated clouds"))
@@ -111,6 +133,7 @@ NodeSpec declare_sca_grow() {
     check_range(p, "cloud_size_range");
     check_range(p, "cloud_points_range");
     check_range(p, "leaf_scale_range");
+    check_range(p, "branch_angle_range");
     if (p["segment_length_range"][1].get<double>() > 0 && !(p["segment_length_range"][0].get<double>() > 0)) {
       throw ParamProblem("segment_length_range", "expected a minimum above 0 when the range is on");
     }
@@ -137,6 +160,10 @@ NodeSpec declare_sca_grow() {
     s.max_nodes = std::min<std::int64_t>(c.integer("max_nodes"), budget);
     s.max_points = c.limits().max_points;
     s.max_children = static_cast<int>(c.integer("max_children"));
+    const auto angles = c.vec2("branch_angle_range");
+    s.branch_angle_min = angles[0];
+    s.branch_angle_max = angles[1];
+    s.max_order = static_cast<int>(c.integer("max_order"));
     s.clouds.enabled = c.flag("self_generate");
     s.clouds.max_clouds = static_cast<int>(c.integer("max_clouds"));
     s.clouds.shape = c.text("shape") == "box" ? sca::CloudShape::kBox : sca::CloudShape::kSphere;
@@ -167,6 +194,15 @@ NodeSpec declare_sca_grow() {
       }
     }
     if (input.roots.empty()) input.roots.push_back(c.vec3("root"));
+    for (std::size_t i = 0; i < input.points->size(); ++i) {
+      const std::int32_t target = input.points->target_tree[i];
+      if (target >= static_cast<std::int32_t>(input.roots.size())) {
+        log_warning("node '" + c.node() + "': cloud " + std::to_string(input.points->cloud[i]) + " targets tree " +
+                    std::to_string(target) + ", but there are only trees 0 to " + std::to_string(input.roots.size() - 1) +
+                    " (one per root), so its points attract nothing");
+        break;
+      }
+    }
 
     const std::size_t total = input.points->size();
     Progress progress("sca_grow " + c.node(), total);

@@ -38,8 +38,10 @@ PointCloud read_ply_points(std::string_view bytes, const std::string& name, cons
     }
     kept.push_back(p);
   }
+  // The float attributes, then the integer ones: the cloud and the targets.
   std::vector<const char*> names(std::begin(kPointFloatAttributes), std::end(kPointFloatAttributes));
   names.push_back(kPointCloudAttribute);
+  names.insert(names.end(), std::begin(kPointTargetAttributes), std::end(kPointTargetAttributes));
   std::vector<int> column_of;  // per attribute name, its column, or -1 when the file has none
   for (const char* attribute : names) {
     const int p = vertex.find(attribute);
@@ -71,17 +73,22 @@ PointCloud read_ply_points(std::string_view bytes, const std::string& name, cons
       }
       attribute[a] = static_cast<float>(value);
     }
-    std::int32_t cloud = defaults.cloud;
-    if (column_of[kFloats] >= 0) {
-      const double value = values[static_cast<std::size_t>(column_of[kFloats])].values[i];
+    constexpr std::size_t kIntegers = 1 + std::size(kPointTargetAttributes);
+    static_assert(kIntegers == 4, "the defaults below follow kPointCloudAttribute and kPointTargetAttributes");
+    std::int32_t integer[kIntegers] = {defaults.cloud, defaults.target_tree, defaults.target_order_min,
+                                       defaults.target_order_max};
+    for (std::size_t a = 0; a < kIntegers; ++a) {
+      if (column_of[kFloats + a] < 0) continue;
+      const double value = values[static_cast<std::size_t>(column_of[kFloats + a])].values[i];
       if (!(value >= std::numeric_limits<std::int32_t>::min() && value <= std::numeric_limits<std::int32_t>::max()) ||
           value != static_cast<double>(static_cast<std::int32_t>(value))) {
-        throw RuntimeError(name + ": point " + std::to_string(i) + " has a cloud that is not a 32-bit integer");
+        throw RuntimeError(name + ": point " + std::to_string(i) + " has a " + names[kFloats + a] +
+                           " that is not a 32-bit integer");
       }
-      cloud = static_cast<std::int32_t>(value);
+      integer[a] = static_cast<std::int32_t>(value);
     }
     points.push_back(Vec3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)), attribute[0],
-                     attribute[1], attribute[2], attribute[3], cloud);
+                     attribute[1], attribute[2], attribute[3], integer[0], integer[1], integer[2], integer[3]);
   }
   return points;
 }
@@ -161,14 +168,21 @@ void write_point_ply(const PointCloud& points, const fs::path& path) {
   set.reserve(points.size());
   std::vector<PointSet::Property_map<float>> maps;
   for (const char* name : kPointFloatAttributes) maps.push_back(set.add_property_map<float>(name, 0.0f).first);
-  auto cloud = set.add_property_map<std::int32_t>(kPointCloudAttribute, 0).first;
+  std::vector<PointSet::Property_map<std::int32_t>> integer_maps{
+      set.add_property_map<std::int32_t>(kPointCloudAttribute, 0).first};
+  // The targets only where some point has them: a reader takes their absence for "every node".
+  if (points.has_targets()) {
+    for (const char* name : kPointTargetAttributes) integer_maps.push_back(set.add_property_map<std::int32_t>(name, 0).first);
+  }
   const std::vector<float>* columns[] = {&points.influence_radius, &points.kill_distance, &points.weight,
                                          &points.leaf_chance};
+  const std::vector<std::int32_t>* integer_columns[] = {&points.cloud, &points.target_tree, &points.target_order_min,
+                                                        &points.target_order_max};
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Vec3f& p = points.positions[i];
     auto index = set.insert(Kernel::Point_3(p.x, p.y, p.z));
     for (std::size_t a = 0; a < maps.size(); ++a) maps[a][*index] = (*columns[a])[i];
-    cloud[*index] = points.cloud[i];
+    for (std::size_t a = 0; a < integer_maps.size(); ++a) integer_maps[a][*index] = (*integer_columns[a])[i];
   }
   AtomicFile file(path);
   {

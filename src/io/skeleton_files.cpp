@@ -32,7 +32,7 @@ void write_ply(const skeleton::Skeleton& s, std::ofstream& out) {
   for (std::int32_t p : s.parent) edges += p >= 0;
   out << "ply\nformat binary_little_endian 1.0\ncomment scatree skeleton: parent is -1 at a root\n"
       << "element vertex " << s.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
-      << "property float radius\nproperty int parent\nproperty int depth\nproperty int tree\n"
+      << "property float radius\nproperty int parent\nproperty int depth\nproperty int order\nproperty int tree\n"
       << "element edge " << edges << "\nproperty int vertex1\nproperty int vertex2\n"
       << "element leaf " << s.leaves.size() << "\nproperty int node\nproperty float x\nproperty float y\n"
       << "property float z\nproperty float qx\nproperty float qy\nproperty float qz\nproperty float qw\n"
@@ -44,6 +44,7 @@ void write_ply(const skeleton::Skeleton& s, std::ofstream& out) {
     put(out, s.radius[i]);
     put(out, s.parent[i]);
     put(out, s.depth[i]);
+    put(out, s.order[i]);
     put(out, s.tree[i]);
   }
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -1,4 +1,4 @@
-// Skeleton files: binary PLY (a vertex element x y z radius parent depth tree, an edge element,
+// Skeleton files: binary PLY (a vertex element x y z radius parent depth order tree, an edge element,
 // and a leaf element) and OBJ polylines, one per unbranched run. Both are written and read back;
 // the readers also take skeletons made elsewhere (Houdini curves, scanned trees): a PLY of
 // vertices and edges only, or any OBJ of 'v' and 'l' lines. docs/skeleton_files.md has the details.
@@ -34,7 +34,8 @@ inline constexpr std::uint64_t kMaxSkeletonFileNodes = 0x7fffffff;
 // `pscale` or half of `width`, 0 without one) or .obj (`v x y z [radius]` or `v x y z r g b`, and
 // `l` polylines). The nodes are put in the order the Skeleton needs (parents first): the roots,
 // in the order of their trees' first vertices in the file, then breadth first, each node's
-// children in file order. Depth is recomputed (segments from the root), tree is the root's rank,
+// children in file order. Depth is recomputed (segments from the root), and so is order (each
+// node's first child in that order keeps its branch order, see skeleton.h), tree is the root's rank,
 // trunk is 0, born is the depth, iterations the greatest depth; leaves follow their nodes.
 // Throws RuntimeError "name: ..." ("name:LINE: ..." for OBJ) for a loop, a segment to a missing
 // vertex, a vertex with two parents, a non-finite number, a negative radius, a file without

@@ -74,6 +74,7 @@ class Engine {
     if (input.roots.empty()) throw RuntimeError("no roots to grow from");
     cloud_ = *input.points;
     cloud_.validate();
+    targeted_ = cloud_.has_targets();
     // Spawned clouds may inherit the first point's settings; nothing else of the input is kept twice.
     if (cloud_.size() > 0) {
       first_cloud_.push_back(cloud_.positions[0], cloud_.influence_radius[0], cloud_.kill_distance[0], cloud_.weight[0],
@@ -237,6 +238,12 @@ class Engine {
 
   // --- nodes ---------------------------------------------------------------------------------
 
+  // Whether point p sees the node at all (its targets); only asked when some point has targets.
+  bool sees(std::size_t p, std::int32_t node) const {
+    const auto v = static_cast<std::size_t>(node);
+    return rules::targets(cloud_, p, tree_.tree[v], tree_.order[v]);
+  }
+
   void on_new_node() {
     children_.emplace_back();
     members_.emplace_back();
@@ -279,16 +286,23 @@ class Engine {
     if (m.empty()) return;
     const Vec3d& v = tree_.positions[static_cast<std::size_t>(node)];
     Vec3d n(0.0), first(0.0);
-    bool positive = false;
+    char attracted = 0;
+    const std::int32_t tree = tree_.tree[static_cast<std::size_t>(node)], order = tree_.order[static_cast<std::size_t>(node)];
     for (std::size_t k = 0; k < m.size(); ++k) {
       const std::size_t p = static_cast<std::size_t>(m[k]);
       const Vec3d d(pts_[p].x - v.x, pts_[p].y - v.y, pts_[p].z - v.z);
       const Vec3d term = d * (pts_[p].w / d.length());
       if (k == 0) first = term;
       n += term;
-      positive = positive || pts_[p].w > 0;
+      if (!(pts_[p].w > 0)) continue;
+      if (!targeted_) {
+        attracted = kFirstChild | kBranch;
+      } else {
+        if (rules::targets(cloud_, p, tree, order)) attracted |= kFirstChild;
+        if (rules::targets(cloud_, p, tree, order + 1)) attracted |= kBranch;
+      }
     }
-    attracted_[static_cast<std::size_t>(node)] = positive;
+    attracted_[static_cast<std::size_t>(node)] = attracted;
     n_hat_[static_cast<std::size_t>(node)] = rules::attraction_direction(n, first);
   }
 
@@ -316,10 +330,15 @@ class Engine {
       for (std::size_t k = range.begin(); k != range.end(); ++k) {
         const std::int32_t v = candidates[k];
         const std::size_t vi = static_cast<std::size_t>(v);
-        if (!attracted_[vi]) continue;
+        const bool branches = !children_[vi].empty();
+        if (!(attracted_[vi] & (branches ? kBranch : kFirstChild))) continue;
         if (s_.max_children > 0 && children_[vi].size() >= static_cast<std::size_t>(s_.max_children)) continue;
+        if (s_.max_order > 0 && tree_.order[vi] + (branches ? 1 : 0) > s_.max_order) continue;
         const bool wobbles = trunk_mode_ && tree_.trunk[vi];
-        const Vec3d direction = rules::finish_direction(n_hat_[vi], g, wobbles ? rules::wobble(s_, iteration, v) : Vec3d(0.0));
+        Vec3d direction = rules::finish_direction(n_hat_[vi], g, wobbles ? rules::wobble(s_, iteration, v) : Vec3d(0.0));
+        if (branches && rules::limits_branch_angle(s_)) {
+          if (const auto axis = rules::segment_direction(tree_, v)) direction = rules::limit_branch_angle(direction, *axis, s_);
+        }
         auto child = rules::place_child(tree_.positions[vi], direction, D, obstacle_);
         if (!child) continue;
         for (std::int32_t c : children_[vi]) {
@@ -339,6 +358,8 @@ class Engine {
       const std::int32_t child = tree_.add_node(*proposals[k], v, trunk_mode_ && tree_.trunk[vi], tree_.tree[vi], iteration);
       on_new_node();
       children_[vi].push_back(child);
+      // Its next child starts a branch, and so is bent by the branching angle: not a repeat.
+      if (children_[vi].size() == 1 && rules::limits_branch_angle(s_)) mark_dirty(v);
     }
   }
 
@@ -467,9 +488,11 @@ class Engine {
           std::int32_t nearest_node = best[j], kill_node = -1;
           const std::size_t found = within_reach(cand_x.data(), cand_y.data(), cand_z.data(), m, sx, sy, sz, reach,
                                                  hits.data(), hit_d2.data());
+          const std::size_t point = static_cast<std::size_t>(corig_[begin + j]);
           for (std::size_t h = 0; h < found; ++h) {
             const double d2 = hit_d2[h];
             const std::int32_t node = cand[hits[h]];
+            if (targeted_ && !sees(point, node)) continue;
             if (d2 < dk2[j] && d2 < kill_d2) kill_d2 = d2, kill_node = node;
             if (d2 < di2[j] && d2 < nearest) nearest = d2, nearest_node = node;
           }
@@ -574,6 +597,7 @@ class Engine {
       for (std::size_t p = range.begin(); p != range.end(); ++p) {
         if (!alive_[p]) continue;
         for (std::int32_t node : trunk_nodes) {
+          if (targeted_ && !sees(p, node)) continue;
           const Vec3d& v = tree_.positions[static_cast<std::size_t>(node)];
           const double dx = pts_[p].x - v.x, dy = pts_[p].y - v.y, dz = pts_[p].z - v.z;
           const double d2 = dx * dx + dy * dy + dz * dz;
@@ -628,6 +652,7 @@ class Engine {
         const double dx = pts_[p].x - q.x, dy = pts_[p].y - q.y, dz = pts_[p].z - q.z;
         const double d2 = dx * dx + dy * dy + dz * dz;
         const auto node = static_cast<std::int32_t>(v);
+        if (targeted_ && !sees(p, node)) continue;
         if (d2 < dk2_[p] && better(d2, node, killer_d2, killer)) killer_d2 = d2, killer = node;
         if (d2 < di2_[p] && better(d2, node, best_a_d2_[p], best_a_[p])) best_a_d2_[p] = d2, best_a_[p] = node;
         if (trunk_mode_ && tree_.trunk[v] && better(d2, node, best_t_d2_[p], best_t_[p])) best_t_d2_[p] = d2, best_t_[p] = node;
@@ -663,6 +688,7 @@ class Engine {
   double max_reach_ = 0.0;
   bool trunk_mode_ = false;
   bool reconsider_all_ = false;
+  bool targeted_ = false;  // some point targets fewer than all nodes
 
   Vec3d lo_{0.0};
   double h_ = 1.0;
@@ -677,6 +703,9 @@ class Engine {
   std::vector<std::vector<std::int32_t>> children_, members_;
   std::vector<std::uint32_t> sorted_members_;
   std::vector<Vec3d> n_hat_;
+  // Per node: whether a point of S(v) with a positive weight sees the child v would grow, as its
+  // first child (kFirstChild, of v's order) or as a branch (kBranch, of the next order).
+  static constexpr char kFirstChild = 1, kBranch = 2;
   std::vector<char> attracted_, dirty_;
   std::vector<std::int32_t> dirty_list_;
 };

@@ -61,6 +61,12 @@ struct GrowthSettings {
   std::int64_t max_nodes = 2'000'000;
   std::uint64_t max_points = 0;  // budget on points, spawned clouds included; 0: none (RuntimeError past it)
   int max_children = 0;  // 0: unlimited
+  // Branching angle: a child that starts a branch (its parent already has a child) leaves its
+  // parent's segment at an angle in [min, max]; a direction outside is bent onto the nearer bound.
+  // [0, 180]: off.
+  double branch_angle_min = 0.0;  // degrees
+  double branch_angle_max = 180.0;
+  int max_order = 0;  // no node of a higher branch order (skeleton::Skeleton::order); 0: unlimited
   CloudSpawnSettings clouds;
   LeafSettings leaves;
   std::uint64_t seed = 0;  // key of every random stream

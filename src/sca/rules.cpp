@@ -1,5 +1,6 @@
 #include "sca/rules.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/hash.h"
@@ -57,6 +58,26 @@ Vec3d finish_direction(const Vec3d& n_hat, const Vec3d& g, const Vec3d& wobble) 
   const Vec3d sum = n_hat + g + wobble;
   const double length = sum.length();
   return length > 1e-12 ? sum / length : n_hat;
+}
+
+Vec3d limit_branch_angle(const Vec3d& direction, const Vec3d& axis, const GrowthSettings& s) {
+  const double along = std::clamp(direction ^ axis, -1.0, 1.0);
+  const double angle = std::acos(along) * 180.0 / kPi;
+  if (angle >= s.branch_angle_min && angle <= s.branch_angle_max) return direction;
+  const double bound = radians(std::clamp(angle, s.branch_angle_min, s.branch_angle_max));
+  Vec3d side = direction - axis * along;
+  const double side_length = side.length();
+  side = side_length > 1e-9 ? side / side_length : any_perpendicular(axis);
+  return (axis * std::cos(bound) + side * std::sin(bound)).normalized();
+}
+
+std::optional<Vec3d> segment_direction(const skeleton::Skeleton& tree, std::int32_t node) {
+  const std::int32_t up = tree.parent[static_cast<std::size_t>(node)];
+  if (up < 0) return std::nullopt;
+  const Vec3d d = tree.positions[static_cast<std::size_t>(node)] - tree.positions[static_cast<std::size_t>(up)];
+  const double length = d.length();
+  if (!(length > 1e-12)) return std::nullopt;
+  return d / length;
 }
 
 namespace {

@@ -31,6 +31,22 @@ Vec3d attraction_direction(const Vec3d& n, const Vec3d& first);
 // (n^ + g + wobble) / |...|, or n^ when that sum vanishes.
 Vec3d finish_direction(const Vec3d& n_hat, const Vec3d& g, const Vec3d& wobble);
 
+// Whether the branching angle limits anything ([0, 180] does not).
+inline bool limits_branch_angle(const GrowthSettings& s) { return s.branch_angle_min > 0 || s.branch_angle_max < 180; }
+// `direction` (unit) bent, in the plane it spans with `axis` (unit, the parent segment's direction),
+// to the nearer bound of the settings' angle range when its angle to `axis` is outside it; else
+// returned unchanged. Along or against the axis (sideways part <= 1e-9), it is bent towards
+// any_perpendicular(axis): axis x X, or axis x Y when the axis is nearly along X.
+Vec3d limit_branch_angle(const Vec3d& direction, const Vec3d& axis, const GrowthSettings& s);
+// The unit direction of the segment that ends at `node`, or nothing at a root or a zero-length segment.
+std::optional<Vec3d> segment_direction(const skeleton::Skeleton& tree, std::int32_t node);
+
+// Whether point i attracts, joins and is killed by a node of this tree and branch order.
+inline bool targets(const io::PointCloud& p, std::size_t i, std::int32_t tree, std::int32_t order) {
+  return (p.target_tree[i] == io::kAnyTree || p.target_tree[i] == tree) && order >= p.target_order_min[i] &&
+         order <= p.target_order_max[i];
+}
+
 // The child of `v` at distance D along `direction`, kept out of the obstacle: deflected once
 // along the obstacle's surface, or dropped.
 std::optional<Vec3d> place_child(const Vec3d& v, const Vec3d& direction, double D, const ObstacleField* obstacle);

@@ -47,6 +47,7 @@ Skeleton grow_to(const Skeleton& grown, const GrowOverTime& s) {
     remap[i] = out.add_node(position, p < 0 ? -1 : remap[static_cast<std::size_t>(p)], grown.trunk[i] != 0, grown.tree[i],
                             grown.born[i]);
     out.depth.back() = grown.depth[i];
+    out.order.back() = grown.order[i];
   }
   const std::size_t m = out.size();
 

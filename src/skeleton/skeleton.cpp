@@ -13,15 +13,43 @@
 namespace scatree::skeleton {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'C', 'T', 'S', 'K', 'E', 'L', '1'};
+constexpr char kMagic[8] = {'S', 'C', 'T', 'S', 'K', 'E', 'L', '2'};
+// Before `order`: the same without it.
+constexpr char kMagicWithoutOrder[8] = {'S', 'C', 'T', 'S', 'K', 'E', 'L', '1'};
 
 }  // namespace
+
+std::vector<std::int32_t> branch_orders(const std::vector<std::int32_t>& parent) {
+  std::vector<std::int32_t> order(parent.size(), 0);
+  std::vector<std::uint8_t> has_child(parent.size(), 0);
+  for (std::size_t i = 0; i < parent.size(); ++i) {
+    if (parent[i] < 0) continue;
+    const auto up = static_cast<std::size_t>(parent[i]);
+    order[i] = order[up] + (has_child[up] ? 1 : 0);
+    has_child[up] = 1;
+  }
+  return order;
+}
 
 std::int32_t Skeleton::add_node(const Vec3d& position, std::int32_t parent_index, bool is_trunk, std::int32_t tree_id,
                                 std::int32_t iteration) {
   positions.push_back(position);
   parent.push_back(parent_index);
   depth.push_back(parent_index < 0 ? 0 : depth[static_cast<std::size_t>(parent_index)] + 1);
+  if (has_child_.size() != parent.size() - 1) {
+    has_child_.assign(parent.size() - 1, 0);
+    for (std::size_t i = 0; i + 1 < parent.size(); ++i) {
+      if (parent[i] >= 0) has_child_[static_cast<std::size_t>(parent[i])] = 1;
+    }
+  }
+  if (parent_index < 0) {
+    order.push_back(0);
+  } else {
+    const auto up = static_cast<std::size_t>(parent_index);
+    order.push_back(order[up] + (has_child_[up] ? 1 : 0));
+    has_child_[up] = 1;
+  }
+  has_child_.push_back(0);
   trunk.push_back(is_trunk ? 1 : 0);
   tree.push_back(tree_id);
   born.push_back(iteration);
@@ -31,8 +59,8 @@ std::int32_t Skeleton::add_node(const Vec3d& position, std::int32_t parent_index
 
 void Skeleton::validate() const {
   const std::size_t n = positions.size();
-  if (parent.size() != n || depth.size() != n || trunk.size() != n || tree.size() != n || born.size() != n ||
-      radius.size() != n) {
+  if (parent.size() != n || depth.size() != n || order.size() != n || trunk.size() != n || tree.size() != n ||
+      born.size() != n || radius.size() != n) {
     throw RuntimeError("skeleton arrays do not match the number of nodes");
   }
   if (trees < 0) throw RuntimeError("skeleton data has a negative tree count");
@@ -43,6 +71,7 @@ void Skeleton::validate() const {
                          std::to_string(tree_ids));
     }
     if (parent[i] >= static_cast<std::int32_t>(i)) throw RuntimeError("skeleton node " + std::to_string(i) + " comes before its parent");
+    if (order[i] < 0) throw RuntimeError("skeleton node " + std::to_string(i) + " has a negative branch order");
     const Vec3d& p = positions[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(radius[i])) {
       throw RuntimeError("skeleton node " + std::to_string(i) + " has a non-finite value");
@@ -85,6 +114,7 @@ void write_skeleton_binary(const Skeleton& s, std::ostream& out) {
   write_array(out, s.positions);
   write_array(out, s.parent);
   write_array(out, s.depth);
+  write_array(out, s.order);
   write_array(out, s.trunk);
   write_array(out, s.tree);
   write_array(out, s.born);
@@ -97,11 +127,13 @@ void write_skeleton_binary(const Skeleton& s, std::ostream& out) {
 Skeleton read_skeleton_binary(std::istream& in) {
   char magic[sizeof(kMagic)];
   in.read(magic, sizeof(magic));
-  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw RuntimeError("not skeleton data");
+  const bool has_order = in && std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+  if (!has_order && !(in && std::memcmp(magic, kMagicWithoutOrder, sizeof(kMagic)) == 0)) throw RuntimeError("not skeleton data");
   Skeleton s;
   read_array(in, s.positions, "skeleton data");
   read_array(in, s.parent, "skeleton data");
   read_array(in, s.depth, "skeleton data");
+  if (has_order) read_array(in, s.order, "skeleton data");
   read_array(in, s.trunk, "skeleton data");
   read_array(in, s.tree, "skeleton data");
   read_array(in, s.born, "skeleton data");
@@ -112,6 +144,12 @@ Skeleton read_skeleton_binary(std::istream& in) {
   if (!in) throw RuntimeError("truncated skeleton data");
   s.iterations = counts[0];
   s.trees = counts[1];
+  if (!has_order) {
+    // branch_orders reads parents before their children, which validate() checks first.
+    s.order.assign(s.size(), 0);
+    s.validate();
+    s.order = branch_orders(s.parent);
+  }
   s.validate();
   return s;
 }
@@ -169,6 +207,7 @@ Skeleton prune(const Skeleton& input, double min_length, int passes) {
       const std::int32_t p = current.parent[i] < 0 ? -1 : remap[static_cast<std::size_t>(current.parent[i])];
       remap[i] = next.add_node(current.positions[i], p, current.trunk[i] != 0, current.tree[i], current.born[i]);
       next.radius.back() = current.radius[i];
+      next.order.back() = current.order[i];  // a branch keeps its order when a twig before it goes
     }
     for (const LeafSpot& leaf : current.leaves) {
       if (remap[static_cast<std::size_t>(leaf.node)] < 0) continue;

@@ -22,6 +22,10 @@ struct Skeleton {
   std::vector<Vec3d> positions;           // world units
   std::vector<std::int32_t> parent;       // -1 at a root; parents come before their children
   std::vector<std::int32_t> depth;        // segments from the root
+  // Branch order: 0 at a root; a node's first child (the lowest index) keeps its order, every later
+  // child starts a branch of order + 1. So a node's order counts the forks on its way from the root
+  // at which it left the first child's axis (docs/growth.md).
+  std::vector<std::int32_t> order;
   std::vector<std::uint8_t> trunk;        // grown while the trunk rule was on
   std::vector<std::int32_t> tree;         // which root the node descends from
   std::vector<std::int32_t> born;         // iteration that added it (0 for roots)
@@ -31,7 +35,7 @@ struct Skeleton {
   std::int32_t trees = 0;
 
   std::size_t size() const { return positions.size(); }
-  // Appends a node; returns its index.
+  // Appends a node; returns its index. Its depth and order follow from its parent's.
   std::int32_t add_node(const Vec3d& position, std::int32_t parent_index, bool is_trunk, std::int32_t tree_id,
                         std::int32_t iteration);
   // Throws RuntimeError if arrays disagree, a parent does not precede its child, a node's tree is
@@ -42,8 +46,16 @@ struct Skeleton {
   // The unbranched runs, each a node list from a root or branching node along single children to
   // the next branching node or tip, in the order of their second nodes.
   std::vector<std::vector<std::int32_t>> runs() const;
+
+ private:
+  // Which nodes have a child, for add_node's order; rebuilt from `parent` when out of step with it.
+  std::vector<std::uint8_t> has_child_;
 };
 
+// The branch orders that the rule above gives a parent array (parents before their children).
+std::vector<std::int32_t> branch_orders(const std::vector<std::int32_t>& parent);
+
+// The cache's form; the reader also takes the form before `order` (orders then follow the rule).
 void write_skeleton_binary(const Skeleton& skeleton, std::ostream& out);
 Skeleton read_skeleton_binary(std::istream& in);
 

@@ -44,6 +44,11 @@ openvdb::points::PointDataGrid::Ptr point_grid(const NamedPoints& named) {
   add_attribute(*grid, *index, "weight", cloud.weight);
   add_attribute(*grid, *index, "leaf_chance", cloud.leaf_chance);
   add_attribute(*grid, *index, io::kPointCloudAttribute, cloud.cloud);
+  if (cloud.has_targets()) {  // as in point PLY files: absent, every point targets every node
+    add_attribute(*grid, *index, io::kPointTargetAttributes[0], cloud.target_tree);
+    add_attribute(*grid, *index, io::kPointTargetAttributes[1], cloud.target_order_min);
+    add_attribute(*grid, *index, io::kPointTargetAttributes[2], cloud.target_order_max);
+  }
   grid->setName(named.name);
   return grid;
 }

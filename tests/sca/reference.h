@@ -1,8 +1,8 @@
 // The plain reference of the growth rules (docs/growth.md): every live point against every node,
 // every iteration, with no caching and no spatial structure. It shares only the rule primitives
 // of sca/rules.h (random draws, direction finishing, obstacle placement, leaf spots, spawned
-// clouds); the search, association, summation order, growth order, kills and the trunk rule
-// are written here again from the document.
+// clouds, the branching angle's bend); the search, association, targets, branch orders, summation
+// order, growth order, kills and the trunk rule are written here again from the document.
 #pragma once
 
 #include <cmath>
@@ -21,9 +21,11 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
   std::vector<char> alive(points.size(), 1);
   skeleton::Skeleton tree;
   std::vector<std::vector<std::int32_t>> children;
+  std::vector<std::int32_t> order;  // branch orders, kept here apart from the skeleton's own
   for (std::size_t r = 0; r < input.roots.size(); ++r) {
     tree.add_node(input.roots[r], -1, s.trunk, static_cast<std::int32_t>(r), 0);
     children.emplace_back();
+    order.push_back(0);
   }
   tree.trees = static_cast<std::int32_t>(input.roots.size());
   bool trunk_mode = s.trunk;
@@ -36,6 +38,11 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
     const double dz = static_cast<double>(points.positions[p].z) - q.z;
     return dx * dx + dy * dy + dz * dz;
   };
+  // A point sees only the nodes it targets: their tree id and order.
+  auto sees = [&](std::size_t p, std::size_t v) {
+    const std::int32_t t = points.target_tree[p];
+    return (t == -1 || t == tree.tree[v]) && order[v] >= points.target_order_min[p] && order[v] <= points.target_order_max[p];
+  };
   // Every live point within its kill distance of any node dies; the nearest such node (lowest
   // index on ties) is the one that may grow its leaves.
   auto kill_pass = [&](int iteration, std::size_t from) {
@@ -45,6 +52,7 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
       std::int32_t killer = -1;
       double best = std::numeric_limits<double>::infinity();
       for (std::size_t v = 0; v < tree.size(); ++v) {
+        if (!sees(p, v)) continue;
         const double d2 = d2_of(p, v);
         if (d2 < dk * dk && d2 < best) best = d2, killer = static_cast<std::int32_t>(v);
       }
@@ -72,6 +80,7 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
       const double di = rules::influence_of(points, p, s);
       double best = std::numeric_limits<double>::infinity();
       for (std::size_t v = 0; v < tree.size(); ++v) {
+        if (!sees(p, v)) continue;
         const double d2 = d2_of(p, v);
         const bool reaches = d2 < di * di || (trunk_mode && tree.trunk[v]);
         if (reaches && d2 < best) best = d2, assoc[p] = static_cast<std::int32_t>(v);
@@ -80,7 +89,9 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
     // Attraction sums in ascending point index.
     const std::size_t n = tree.size();
     std::vector<Vec3d> sum(n, Vec3d(0.0)), first(n, Vec3d(0.0));
-    std::vector<char> has(n, 0), positive(n, 0);
+    // positive: some point of S(v) with a positive weight sees v's next child, as its first child
+    // (of v's order) or as a branch (of the next order).
+    std::vector<char> has(n, 0), positive_first(n, 0), positive_branch(n, 0);
     for (std::size_t p = 0; p < points.size(); ++p) {
       if (assoc[p] < 0) continue;
       const std::size_t v = static_cast<std::size_t>(assoc[p]);
@@ -91,15 +102,30 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
       if (!has[v]) first[v] = term;
       has[v] = 1;
       sum[v] += term;
-      positive[v] = positive[v] || points.weight[p] > 0;
+      if (points.weight[p] > 0) {
+        const std::int32_t t = points.target_tree[p];
+        const bool tree_seen = t == -1 || t == tree.tree[v];
+        auto order_seen = [&](std::int32_t o) { return o >= points.target_order_min[p] && o <= points.target_order_max[p]; };
+        positive_first[v] = positive_first[v] || (tree_seen && order_seen(order[v]));
+        positive_branch[v] = positive_branch[v] || (tree_seen && order_seen(order[v] + 1));
+      }
     }
     // Growth, in ascending node order; children appended in their parents' order.
     std::vector<std::pair<std::int32_t, Vec3d>> grown;
     for (std::size_t v = 0; v < n; ++v) {
-      if (!has[v] || !positive[v]) continue;
+      // The first child keeps the node's order; a later one starts a branch of the next order.
+      const bool branches = !children[v].empty();
+      if (!has[v] || !(branches ? positive_branch[v] : positive_first[v])) continue;
       if (s.max_children > 0 && children[v].size() >= static_cast<std::size_t>(s.max_children)) continue;
+      if (s.max_order > 0 && order[v] + (branches ? 1 : 0) > s.max_order) continue;
       const Vec3d wobble = trunk_mode && tree.trunk[v] ? rules::wobble(s, iteration, static_cast<std::int32_t>(v)) : Vec3d(0.0);
-      const Vec3d direction = rules::finish_direction(rules::attraction_direction(sum[v], first[v]), g, wobble);
+      Vec3d direction = rules::finish_direction(rules::attraction_direction(sum[v], first[v]), g, wobble);
+      const std::int32_t up = tree.parent[v];
+      const bool limited = s.branch_angle_min > 0 || s.branch_angle_max < 180;
+      if (branches && limited && up >= 0) {
+        const Vec3d axis = tree.positions[v] - tree.positions[static_cast<std::size_t>(up)];
+        if (axis.length() > 1e-12) direction = rules::limit_branch_angle(direction, axis / axis.length(), s);
+      }
       std::optional<Vec3d> child = rules::place_child(tree.positions[v], direction, D, input.obstacle);
       if (!child) continue;
       bool coincides = false;
@@ -111,6 +137,8 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
       if (static_cast<std::int64_t>(tree.size()) >= s.max_nodes) break;
       const std::size_t vi = static_cast<std::size_t>(v);
       const std::int32_t child = tree.add_node(position, v, trunk_mode && tree.trunk[vi], tree.tree[vi], iteration);
+      order.push_back(order[vi] + (children[vi].empty() ? 0 : 1));
+      tree.order.back() = order.back();
       children.emplace_back();
       children[vi].push_back(child);
       ++added;

@@ -314,3 +314,263 @@ TEST(Growth, ObstaclesAreNeverEnteredNorCrossed) {
     }
   }
 }
+
+namespace {
+
+// One of the randomized cases with the rules of the thesis's Table 5 turned on: case `index` % 4
+// holds a branching angle (0), an order limit (1), targets (2), or all three (3). The trunk is on,
+// so that every case grows.
+Case make_case_with_new_rules(int index) {
+  Case c = make_case(1000 + index);
+  RandomStream r(static_cast<std::uint64_t>(index), "growth-case-new-rules");
+  sca::GrowthSettings& s = c.settings;
+  if (!s.trunk) c.description += ", trunk";
+  s.trunk = true;
+  const int kind = index % 4;
+  if (kind == 0 || kind == 3) {
+    s.branch_angle_min = r.uniform() < 0.7 ? r.uniform(10.0, 40.0) : 0.0;
+    s.branch_angle_max = r.uniform(std::max(s.branch_angle_min, 30.0), 90.0);
+    c.description += ", branch angles [" + std::to_string(s.branch_angle_min) + ", " + std::to_string(s.branch_angle_max) + "]";
+  }
+  if (kind == 1 || kind == 3) {
+    s.max_order = 1 + static_cast<int>(r.uniform_int(3));
+    c.description += ", max order " + std::to_string(s.max_order);
+  }
+  if (kind == 2 || kind == 3) {
+    // Every other point of each cloud (cloud 0's, so that something grows) and every point of the
+    // later clouds: a tree of the forest, or an order range.
+    const auto trees = static_cast<std::uint64_t>(c.roots.size());
+    std::int32_t clouds = 0;
+    for (std::int32_t id : c.points.cloud) clouds = std::max(clouds, id + 1);
+    for (std::int32_t k = 0; k < clouds; ++k) {
+      const bool by_tree = trees > 1 && r.uniform() < 0.5;
+      const std::int32_t tree = by_tree ? static_cast<std::int32_t>(r.uniform_int(trees)) : io::kAnyTree;
+      const std::int32_t low = by_tree ? 0 : 1 + static_cast<std::int32_t>(r.uniform_int(2));
+      const std::int32_t high = !by_tree && r.uniform() < 0.5 ? low + static_cast<std::int32_t>(r.uniform_int(3)) : io::kAnyOrder;
+      for (std::size_t i = 0; i < c.points.size(); ++i) {
+        if (c.points.cloud[i] != k || (k == 0 && i % 2 == 0)) continue;
+        c.points.target_tree[i] = tree;
+        c.points.target_order_min[i] = low;
+        c.points.target_order_max[i] = high;
+      }
+      c.description += ", cloud " + std::to_string(k) + " targets tree " + std::to_string(tree) + " orders [" +
+                       std::to_string(low) + ", " + std::to_string(high) + "]";
+    }
+  }
+  return c;
+}
+
+sca::GrowthInput input_of(const Case& c) {
+  sca::GrowthInput input;
+  input.points = &c.points;
+  input.roots = c.roots;
+  input.obstacle = c.obstacle.get();
+  return input;
+}
+
+bool roots_clear(const Case& c) {
+  if (!c.obstacle) return true;
+  for (const Vec3d& root : c.roots) {
+    if (!(c.obstacle->distance(root) > 0)) return false;
+  }
+  return true;
+}
+
+double angle_degrees(const Vec3d& a, const Vec3d& b) {
+  return std::acos(std::clamp((a ^ b) / (a.length() * b.length()), -1.0, 1.0)) * 180.0 / kPi;
+}
+
+}  // namespace
+
+TEST(Growth, FastPathMatchesThePlainReferenceWithBranchAnglesOrdersAndTargets) {
+  int changed = 0, cases = 0;
+  for (int index = 0; index < 24; ++index) {
+    Case c = make_case_with_new_rules(index);
+    if (!roots_clear(c)) continue;
+    const sca::GrowthInput input = input_of(c);
+    const skeleton::Skeleton fast = sca::grow(input, c.settings);
+    const skeleton::Skeleton reference = test::reference_grow(input, c.settings);
+    expect_same_tree(fast, reference, c.settings.segment_length, c.description);
+    // The skeleton's orders (add_node's) are those the reference counts itself.
+    EXPECT_EQ(fast.order, reference.order) << c.description;
+    if (c.settings.max_order > 0) {
+      for (std::int32_t o : fast.order) ASSERT_LE(o, c.settings.max_order) << c.description;
+    }
+    // The rules must change the tree, or this test checks nothing new.
+    Case plain = make_case(1000 + index);
+    plain.settings.trunk = true;
+    const skeleton::Skeleton before = sca::grow(input_of(plain), plain.settings);
+    changed += !same_bytes(before, fast);
+    ++cases;
+  }
+  EXPECT_GT(cases, 18);
+  EXPECT_GT(changed, cases * 3 / 4);
+}
+
+TEST(Growth, NewRulesGiveTheSameBytesOnOneAndTwoThreads) {
+  for (int index : {3, 7, 11}) {  // all three rules at once
+    Case c = make_case_with_new_rules(index);
+    const sca::GrowthInput input = input_of(c);
+    skeleton::Skeleton one, two;
+    {
+      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
+      one = sca::grow(input, c.settings);
+    }
+    {
+      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
+      two = sca::grow(input, c.settings);
+    }
+    EXPECT_TRUE(same_bytes(one, two)) << c.description;
+  }
+}
+
+TEST(BranchAngle, BendsOntoTheNearerBoundInThePlaneOfBothDirections) {
+  sca::GrowthSettings s;
+  s.branch_angle_min = 30;
+  s.branch_angle_max = 60;
+  const Vec3d axis(0, 1, 0);
+  // Inside the range: untouched, bit for bit.
+  const Vec3d inside = Vec3d(std::sin(radians(45)), std::cos(radians(45)), 0);
+  EXPECT_EQ(sca::rules::limit_branch_angle(inside, axis, s), inside);
+  // Too wide (80 degrees) and too narrow (10 degrees), in the plane of Y and (1, 0, 1).
+  const Vec3d side = Vec3d(1, 0, 1).normalized();
+  for (const auto& [from, to] : {std::pair{80.0, 60.0}, std::pair{10.0, 30.0}, std::pair{180.0, 60.0}}) {
+    const Vec3d d = axis * std::cos(radians(from)) + side * std::sin(radians(from));
+    const Vec3d bent = sca::rules::limit_branch_angle(d.normalized(), axis, s);
+    EXPECT_NEAR(bent.length(), 1.0, 1e-12);
+    EXPECT_NEAR(angle_degrees(bent, axis), to, 1e-9) << from;
+    if (from < 180) {
+      EXPECT_NEAR(bent ^ (axis % side), 0.0, 1e-12) << "left the plane, from " << from;
+    }
+  }
+  // Along and against the axis: bent towards axis x X.
+  const Vec3d towards = (axis % Vec3d(1, 0, 0)).normalized();
+  for (const Vec3d& d : {axis, -axis}) {
+    const Vec3d bent = sca::rules::limit_branch_angle(d, axis, s);
+    EXPECT_NEAR(angle_degrees(bent, axis), d.y > 0 ? 30.0 : 60.0, 1e-9);
+    EXPECT_NEAR(angle_degrees(bent - axis * (bent ^ axis), towards), 0.0, 1e-6);
+  }
+  // An axis near X takes axis x Y.
+  const Vec3d x_axis(1, 0, 0);
+  const Vec3d bent = sca::rules::limit_branch_angle(x_axis, x_axis, s);
+  EXPECT_NEAR(angle_degrees(bent - x_axis * (bent ^ x_axis), x_axis % Vec3d(0, 1, 0)), 0.0, 1e-6);
+}
+
+TEST(BranchAngle, EveryBranchLeavesItsParentSegmentWithinTheRange) {
+  const io::PointCloud points = ball_points(4000, Vec3d(0, 1.6, 0), 0.8, 21, 0.3f, 0.04f);
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.04;
+  s.trunk = true;
+  auto branch_angles = [&](const skeleton::Skeleton& tree) {
+    std::vector<double> angles;
+    const auto kids = tree.children();
+    for (std::size_t v = 0; v < tree.size(); ++v) {
+      const std::int32_t up = tree.parent[v];
+      if (up < 0) continue;
+      const Vec3d axis = tree.positions[v] - tree.positions[static_cast<std::size_t>(up)];
+      for (std::size_t k = 1; k < kids[v].size(); ++k) {
+        angles.push_back(angle_degrees(tree.positions[static_cast<std::size_t>(kids[v][k])] - tree.positions[v], axis));
+      }
+    }
+    return angles;
+  };
+  const std::vector<double> free = branch_angles(sca::grow(input, s));
+  s.branch_angle_min = 35;
+  s.branch_angle_max = 55;
+  const skeleton::Skeleton held = sca::grow(input, s);
+  const std::vector<double> angles = branch_angles(held);
+  ASSERT_GT(free.size(), 50u);
+  ASSERT_GT(angles.size(), 50u);
+  // Without the rule, branches leave at all sorts of angles; with it, every one within [35, 55].
+  EXPECT_GT(std::count_if(free.begin(), free.end(), [](double a) { return a < 35 || a > 55; }), 20);
+  for (double a : angles) {
+    EXPECT_GE(a, 35 - 1e-6);
+    EXPECT_LE(a, 55 + 1e-6);
+  }
+  // The first children (the axes) are free: most bend by less than 35 degrees.
+  EXPECT_GT(held.size(), 500u);
+  std::size_t straight = 0, first_children = 0;
+  const auto kids = held.children();
+  for (std::size_t v = 1; v < held.size(); ++v) {
+    if (kids[v].empty()) continue;
+    const Vec3d axis = held.positions[v] - held.positions[static_cast<std::size_t>(held.parent[v])];
+    ++first_children;
+    straight += angle_degrees(held.positions[static_cast<std::size_t>(kids[v][0])] - held.positions[v], axis) < 35;
+  }
+  EXPECT_GT(straight, first_children / 2);
+  // [0, 180] is off: exactly today's tree.
+  s.branch_angle_min = 0;
+  s.branch_angle_max = 180;
+  EXPECT_EQ(branch_angles(sca::grow(input, s)), free);
+}
+
+TEST(BranchOrder, TheFirstChildKeepsItsParentsOrderAndMaxOrderCapsIt) {
+  const io::PointCloud points = ball_points(4000, Vec3d(0, 1.6, 0), 0.8, 22, 0.3f, 0.04f);
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.04;
+  s.trunk = true;
+  const skeleton::Skeleton free = sca::grow(input, s);
+  const auto top = *std::max_element(free.order.begin(), free.order.end());
+  EXPECT_GE(top, 4);
+  // The rule, counted here from the parents alone.
+  const auto kids = free.children();
+  for (std::size_t v = 0; v < free.size(); ++v) {
+    for (std::size_t k = 0; k < kids[v].size(); ++k) {
+      EXPECT_EQ(free.order[static_cast<std::size_t>(kids[v][k])], free.order[v] + (k == 0 ? 0 : 1));
+    }
+  }
+  EXPECT_EQ(free.order, skeleton::branch_orders(free.parent));
+  for (int limit : {1, 2}) {
+    s.max_order = limit;
+    const skeleton::Skeleton capped = sca::grow(input, s);
+    EXPECT_EQ(*std::max_element(capped.order.begin(), capped.order.end()), limit);
+    EXPECT_LT(capped.size(), free.size());
+    EXPECT_EQ(capped.order, skeleton::branch_orders(capped.parent));
+  }
+  s.max_order = 0;
+  EXPECT_TRUE(same_bytes(sca::grow(input, s), free));
+}
+
+TEST(Targets, OneCloudFeedsTreeOneAloneAndAnotherOnlyTwigsOfOrderTwoAndMore) {
+  // Two roots, a crown above each, both crowns feeding tree 1 alone: tree 0 sees neither, and
+  // tree 1 grows across into the crown over tree 0's root. A third cloud, round tree 1's crown and
+  // with leaves, attracts only nodes of order >= 2 (of either tree).
+  io::PointCloud points = ball_points(1500, Vec3d(-0.6, 1.5, 0), 0.5, 23, 0.3f, 0.04f);
+  io::PointCloud feed = ball_points(1500, Vec3d(0.6, 1.5, 0), 0.5, 25, 0.3f, 0.04f);
+  for (std::size_t i = 0; i < feed.size(); ++i) feed.cloud[i] = 1;
+  points.append(feed);
+  for (std::size_t i = 0; i < points.size(); ++i) points.target_tree[i] = 1;
+  io::PointCloud twigs = ball_points(1500, Vec3d(0.6, 1.5, 0), 0.7, 24, 0.3f, 0.04f);
+  for (std::size_t i = 0; i < twigs.size(); ++i) {
+    twigs.cloud[i] = 2;
+    twigs.leaf_chance[i] = 1.0f;
+    twigs.target_order_min[i] = 2;
+  }
+  points.append(twigs);
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(-0.6, 0, 0), Vec3d(0.6, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.04;
+  s.trunk = true;
+  s.trunk_reach_kills = 20;
+  const skeleton::Skeleton tree = sca::grow(input, s);
+  expect_same_tree(tree, test::reference_grow(input, s), s.segment_length, "targets");
+  EXPECT_EQ(std::count(tree.tree.begin(), tree.tree.end(), 0), 1);
+  double leftmost = 0;
+  for (std::size_t v = 0; v < tree.size(); ++v) leftmost = std::min(leftmost, tree.positions[v].x);
+  EXPECT_LT(leftmost, -0.9);
+  // Leaves come only from the twig cloud's points, killed only by nodes of order >= 2.
+  ASSERT_GT(tree.leaves.size(), 100u);
+  for (const skeleton::LeafSpot& leaf : tree.leaves) ASSERT_GE(tree.order[static_cast<std::size_t>(leaf.node)], 2);
+  // Without targets, tree 0 grows a crown of its own.
+  for (std::size_t i = 0; i < points.size(); ++i) points.target_tree[i] = -1, points.target_order_min[i] = 0;
+  const skeleton::Skeleton open = sca::grow(input, s);
+  EXPECT_GT(std::count(open.tree.begin(), open.tree.end(), 0), 100);
+}

@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
+#include "core/binary.h"
+#include "core/error.h"
 #include "core/random.h"
+#include "io/point_files.h"
 #include "io/skeleton_files.h"
 #include "sca/growth.h"
 #include "skeleton/skeleton.h"
@@ -66,18 +70,22 @@ TEST_F(SkeletonFiles, PlyHoldsParentsRadiiAndEdgesAndObjHoldsPolylines) {
   std::string line, header;
   while (std::getline(in, line) && line != "end_header") header += line + "\n";
   EXPECT_NE(header.find("element vertex 14\nproperty float x\nproperty float y\nproperty float z\nproperty float radius\n"
-                        "property int parent\nproperty int depth\nproperty int tree\nelement edge 13\n"),
+                        "property int parent\nproperty int depth\nproperty int order\nproperty int tree\nelement edge 13\n"),
             std::string::npos)
       << header;
   struct Vertex {
     float x, y, z, radius;
-    std::int32_t parent, depth, tree;
+    std::int32_t parent, depth, order, tree;
   };
   std::vector<Vertex> vertices(14);
   in.read(reinterpret_cast<char*>(vertices.data()), 14 * sizeof(Vertex));
   EXPECT_EQ(vertices[0].parent, -1);
   EXPECT_EQ(vertices[12].parent, 6);
   EXPECT_EQ(vertices[12].depth, 7);
+  EXPECT_EQ(vertices[10].order, 0);  // the zigzag's main axis
+  EXPECT_EQ(vertices[11].order, 1);  // node 5's second child
+  EXPECT_EQ(vertices[12].order, 1);  // node 6's second child
+  EXPECT_EQ(vertices[13].order, 1);  // node 12's first child keeps its order
   EXPECT_FLOAT_EQ(vertices[3].radius, 0.25f);
   EXPECT_FLOAT_EQ(vertices[13].z, 1.0f);
   std::int32_t edge[2];
@@ -233,4 +241,87 @@ TEST(PipeRadii, FlareAddsButtressRootsThatReachTheGroundAroundTheTrunk) {
   // The lobes leave the trunk above the root, at about flare_height root radii.
   const auto first = static_cast<std::size_t>(flared.parent[tree.size()]);
   EXPECT_GT(flared.positions[first].y - root.y, 2 * R);
+}
+
+TEST(Skeleton, OrderIsKeptThroughPruningAndTheBinaryFormAndFollowsTheRuleFromOldCaches) {
+  const skeleton::Skeleton s = zigzag();
+  EXPECT_EQ(s.order, (std::vector<std::int32_t>{0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1}));
+  EXPECT_EQ(s.order, skeleton::branch_orders(s.parent));
+  // Pruning the twig off node 5 leaves node 6's branch its order 1.
+  const skeleton::Skeleton pruned = skeleton::prune(s, 0.3, 1);
+  EXPECT_EQ(pruned.order.back(), 1);
+  EXPECT_EQ(pruned.order[pruned.size() - 2], 1);
+  std::stringstream now;
+  skeleton::write_skeleton_binary(s, now);
+  EXPECT_EQ(skeleton::read_skeleton_binary(now).order, s.order);
+  // The form before `order` (a cache written by an earlier scatree): the same arrays without it.
+  std::stringstream old;
+  old.write("SCTSKEL1", 8);
+  write_array(old, s.positions);
+  write_array(old, s.parent);
+  write_array(old, s.depth);
+  write_array(old, s.trunk);
+  write_array(old, s.tree);
+  write_array(old, s.born);
+  write_array(old, s.radius);
+  write_array(old, s.leaves);
+  const std::int32_t counts[2] = {s.iterations, s.trees};
+  old.write(reinterpret_cast<const char*>(counts), sizeof(counts));
+  const skeleton::Skeleton back = skeleton::read_skeleton_binary(old);
+  EXPECT_EQ(back.order, s.order);
+  EXPECT_EQ(back.parent, s.parent);
+  // A node added later still follows the rule.
+  skeleton::Skeleton grown = back;
+  grown.add_node(Vec3d(0.5, 1.0, 0), 5, false, 0, 9);
+  EXPECT_EQ(grown.order.back(), 1);
+  grown.add_node(Vec3d(0.5, 3.0, 0), 10, false, 0, 11);
+  EXPECT_EQ(grown.order.back(), 0);
+}
+
+TEST_F(SkeletonFiles, PointTargetsSurviveTheBinaryFormAndPlyAndOldPointDataTargetsEveryNode) {
+  io::PointCloud points;
+  points.push_back(Vec3f(0, 1, 0), 0.3f, 0.05f, 1, 0, 0);
+  points.push_back(Vec3f(1, 1, 0), 0.3f, 0.05f, 1, 0, 1, 2, 1, 3);
+  EXPECT_TRUE(points.has_targets());
+  std::stringstream now;
+  io::write_points_binary(points, now);
+  const io::PointCloud back = io::read_points_binary(now);
+  EXPECT_EQ(back.target_tree, points.target_tree);
+  EXPECT_EQ(back.target_order_min, points.target_order_min);
+  EXPECT_EQ(back.target_order_max, points.target_order_max);
+  io::write_point_ply(points, dir_ / "p.ply");
+  const io::PointCloud file = io::read_point_file(dir_ / "p.ply", io::PointAttributes{});
+  EXPECT_EQ(file.target_tree, points.target_tree);
+  EXPECT_EQ(file.target_order_min, points.target_order_min);
+  EXPECT_EQ(file.target_order_max, points.target_order_max);
+  // Without targets, a PLY holds no target columns (files as before); a file's defaults fill in.
+  io::PointCloud plain;
+  plain.push_back(Vec3f(0, 1, 0), 0.3f, 0.05f, 1, 0, 0);
+  io::write_point_ply(plain, dir_ / "plain.ply");
+  std::ifstream in(dir_ / "plain.ply", std::ios::binary);
+  std::string header((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(header.find("target_"), std::string::npos);
+  io::PointAttributes defaults;
+  defaults.target_tree = 1;
+  defaults.target_order_min = 2;
+  const io::PointCloud filled = io::read_point_file(dir_ / "plain.ply", defaults);
+  EXPECT_EQ(filled.target_tree[0], 1);
+  EXPECT_EQ(filled.target_order_min[0], 2);
+  EXPECT_EQ(filled.target_order_max[0], io::kAnyOrder);
+  // The form before targets.
+  std::stringstream old;
+  old.write("SCTPNTS1", 8);
+  write_array(old, points.positions);
+  write_array(old, points.influence_radius);
+  write_array(old, points.kill_distance);
+  write_array(old, points.weight);
+  write_array(old, points.leaf_chance);
+  write_array(old, points.cloud);
+  const io::PointCloud before = io::read_points_binary(old);
+  EXPECT_EQ(before.target_tree, std::vector<std::int32_t>(2, io::kAnyTree));
+  EXPECT_EQ(before.target_order_max, std::vector<std::int32_t>(2, io::kAnyOrder));
+  EXPECT_FALSE(before.has_targets());
+  // A range the wrong way round is refused.
+  points.target_order_min[1] = 5;
+  EXPECT_THROW(points.validate(), RuntimeError);
 }
