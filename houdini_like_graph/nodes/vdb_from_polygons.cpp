@@ -9,8 +9,10 @@ namespace {
 NodeSpec declare_vdb_from_polygons() {
   NodeSpec spec("vdb_from_polygons",
                 "Turns a mesh into a narrow-band level set. `solid` decides inside and outside by a winding-number "
-                "vote over rays along X, Y and Z, so meshes with holes, open borders, flipped or self-intersecting "
-                "triangles and overlapping parts still give a sane solid; `shell` is a layer around the surface.");
+                "vote over rays along X, Y and Z, and where the rays disagree by the mesh's generalized winding number "
+                "(fast winding numbers, Barill et al. 2018), so meshes with large holes, open borders, flipped or "
+                "self-intersecting triangles and overlapping parts still give a sane solid; `shell` is a layer "
+                "around the surface.");
   spec.input("mesh", {DataKind::kMesh}, "the mesh to voxelize")
       .outputs(DataKind::kLevelSet)
       .param(param::choice("mode", "solid", {"solid", "shell"}, "the enclosed solid, or a shell around the surface"))

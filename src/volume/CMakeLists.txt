@@ -8,6 +8,7 @@ add_library(scatree_volume STATIC
   operations.cpp
   primitives.cpp
   vdb_file.cpp
+  winding.cpp
   winding_vote.cpp
 )
 target_link_libraries(scatree_volume PUBLIC scatree_core scatree_io PRIVATE OpenVDB::openvdb TBB::tbb embree)

@@ -5,15 +5,13 @@
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 
 #include <cmath>
 
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "volume/level_set_grid.h"
-#include "volume/winding_vote.h"
+#include "volume/winding.h"
 
 namespace scatree::volume {
 namespace {
@@ -78,7 +76,13 @@ LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& set
     return wrap(result);
   }
 
-  const InsideVotes votes = vote_inside(mesh, vs, box);
+  InsideVotes votes = vote_inside(mesh, vs, box);
+  const std::uint64_t ambiguous = settings.winding_number_settles_disputes ? settle_ambiguous_votes(mesh, vs, votes)
+                                                                           : count_ambiguous(votes);
+  if (report) {
+    report->classified_voxels = votes.votes.size();
+    report->ambiguous_voxels = ambiguous;
+  }
   auto inside_at = [&](const openvdb::Coord& c) {
     const std::array<std::int64_t, 3> ijk = {c.x(), c.y(), c.z()};
     for (int a = 0; a < 3; ++a) {
@@ -86,17 +90,6 @@ LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& set
     }
     return votes.inside(box.index(ijk[0], ijk[1], ijk[2]));
   };
-  if (report) {
-    report->classified_voxels = votes.votes.size();
-    report->ambiguous_voxels = tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, votes.votes.size()), std::uint64_t(0),
-        [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t n) {
-          for (std::size_t i = r.begin(); i != r.end(); ++i) n += votes.votes[i] > 0 && votes.votes[i] < InsideVotes::kVoters;
-          return n;
-        },
-        std::plus<std::uint64_t>());
-  }
-
   // The band: distances to the mesh, signed by the vote.
   auto grid = unsigned_distance(mesh, *xform, static_cast<float>(hw));
   grid->setTransform(xform);

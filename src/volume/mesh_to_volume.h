@@ -13,16 +13,20 @@ struct MeshToVolumeSettings {
   GridSpec grid;
   bool shell = false;      // a shell of `thickness` around the surface instead of the solid
   double thickness = 0.1;  // world units, shell only
+  // Solid only: voxels whose six ray votes disagree are decided by the generalized winding number
+  // (Barill et al. 2018); false keeps the votes' majority, as before issue 17.5, for comparison.
+  bool winding_number_settles_disputes = true;
 };
 
 struct MeshToVolumeReport {
   std::uint64_t classified_voxels = 0;  // voxels whose inside/outside was voted on
-  std::uint64_t ambiguous_voxels = 0;   // voxels whose six votes did not agree
+  std::uint64_t ambiguous_voxels = 0;   // voxels whose six votes did not agree (the winding number decided them)
 };
 
 // Solid: the distance to the mesh (OpenVDB's unsigned distance field) signed by a winding-number
-// vote (see winding_vote.h); where holes leave the inside unbounded by triangles, the band follows
-// the vote's boundary, capping the hole. Shell: the unsigned distance minus half the thickness.
+// vote (see winding_vote.h), the voxels it disputes settled by the generalized winding number
+// (winding.h); where holes leave the inside unbounded by triangles, the band follows the inside's
+// boundary, capping the hole. Shell: the unsigned distance minus half the thickness.
 // Throws RuntimeError before allocating when the grid would exceed the voxel budget.
 LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& settings,
                            MeshToVolumeReport* report = nullptr);

@@ -4,6 +4,7 @@
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <memory>
@@ -152,6 +153,16 @@ InsideVotes vote_inside(const io::Mesh& mesh, double voxel_size, const VoxelBox&
   }
   throw_if_interrupted();
   return result;
+}
+
+std::uint64_t count_ambiguous(const InsideVotes& votes) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, votes.votes.size()), std::uint64_t(0),
+      [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t n) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) n += votes.votes[i] > 0 && votes.votes[i] < InsideVotes::kVoters;
+        return n;
+      },
+      std::plus<std::uint64_t>());
 }
 
 }  // namespace scatree::volume

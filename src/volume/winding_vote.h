@@ -3,7 +3,8 @@
 // votes. A closed, consistently oriented mesh gets six agreeing votes everywhere; a hole spoils
 // only the rows through it, and only from one end, so the majority still decides. Winding
 // numbers rather than parity keep overlapping parts (winding 2) and inward-facing meshes
-// (winding -1) solid.
+// (winding -1) solid. Large holes can spoil most rows through a voxel, so where the votes
+// disagree the generalized winding number decides (winding.h).
 #pragma once
 
 #include <array>
@@ -32,5 +33,8 @@ struct InsideVotes {
 };
 
 InsideVotes vote_inside(const io::Mesh& mesh, double voxel_size, const VoxelBox& box);
+
+// The voxels whose votes disagree (some but not all six say inside).
+std::uint64_t count_ambiguous(const InsideVotes& votes);
 
 }  // namespace scatree::volume

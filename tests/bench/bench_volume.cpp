@@ -1,5 +1,6 @@
 // Attraction-volume workloads (issue 3): a 200k-triangle noisy torus knot to a level set about
-// 256 voxels across, then 1M points scattered in it. Run through tools/bench.
+// 256 voxels across, then 1M points scattered in it; and the knot as an open scan, with four large
+// holes for the winding number to settle (issue 17.5). Run through tools/bench.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -51,6 +52,23 @@ const io::Mesh& knot() {
   return mesh;
 }
 
+// The knot without four patches of 80 x 40 quads (6.4% of its surface), spread along it.
+const io::Mesh& holed_knot() {
+  static const io::Mesh mesh = [] {
+    io::Mesh holed = knot();
+    holed.triangles.clear();
+    const int around = 100;
+    for (std::size_t f = 0; f < knot().triangles.size(); ++f) {
+      const int quad = static_cast<int>(f / 2), i = quad / around, j = quad % around;
+      bool hole = false;
+      for (int h = 0; h < 4; ++h) hole = hole || (i >= 60 + 250 * h && i < 140 + 250 * h && j >= 25 * h && j < 25 * h + 40);
+      if (!hole) holed.triangles.push_back(knot().triangles[f]);
+    }
+    return holed;
+  }();
+  return mesh;
+}
+
 volume::MeshToVolumeSettings settings() {
   volume::MeshToVolumeSettings s;
   s.grid.voxel_size = 6.9 / 256;  // the knot is about 6.9 units across
@@ -69,6 +87,16 @@ void BM_Voxelize200kTriangles(benchmark::State& state) {
   state.counters["active_voxels"] = static_cast<double>(knot_level_set().active_voxels());
 }
 
+// Argument 1: disputed voxels settled by the winding number; 0: the votes' majority (for the ratio).
+void BM_Voxelize200kTrianglesWithHoles(benchmark::State& state) {
+  volume::MeshToVolumeSettings s = settings();
+  s.winding_number_settles_disputes = state.range(0) != 0;
+  volume::MeshToVolumeReport report;
+  for (auto _ : state) benchmark::DoNotOptimize(volume::mesh_to_level_set(holed_knot(), s, &report));
+  state.counters["triangles"] = static_cast<double>(holed_knot().triangles.size());
+  state.counters["ambiguous_voxels"] = static_cast<double>(report.ambiguous_voxels);
+}
+
 void BM_RepairSoup200kTriangles(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(meshing::repair_soup(knot()));
 }
@@ -84,6 +112,7 @@ void BM_Scatter1MPoints(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_Voxelize200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Voxelize200kTrianglesWithHoles)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RepairSoup200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Scatter1MPoints)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

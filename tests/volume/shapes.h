@@ -2,7 +2,10 @@
 // over every triangle (van Oosterom and Strackee's solid angle).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "io/mesh.h"
@@ -28,6 +31,45 @@ inline io::Mesh torus_mesh(double major, double minor, int around, int tube, Vec
       mesh.triangles.push_back({at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)});
     }
   }
+  return mesh;
+}
+
+// A lumpy ball about `radius` across: an icosahedron subdivided `levels` times (20 * 4^levels
+// triangles), each vertex pushed out along its direction by a smooth bump.
+inline io::Mesh blob_mesh(double radius, int levels) {
+  const double g = (1 + std::sqrt(5.0)) / 2;
+  std::vector<Vec3d> points = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
+                               {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+  for (Vec3d& p : points) p.normalize();
+  std::vector<io::Triangle> faces = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                     {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                     {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> midpoints;
+    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
+      const std::pair<std::uint32_t, std::uint32_t> key(std::min(a, b), std::max(a, b));
+      const auto found = midpoints.find(key);
+      if (found != midpoints.end()) return found->second;
+      points.push_back((points[a] + points[b]).normalized());
+      return midpoints[key] = static_cast<std::uint32_t>(points.size() - 1);
+    };
+    std::vector<io::Triangle> finer;
+    for (const io::Triangle& t : faces) {
+      const std::uint32_t ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+      finer.push_back({t[0], ab, ca});
+      finer.push_back({t[1], bc, ab});
+      finer.push_back({t[2], ca, bc});
+      finer.push_back({ab, bc, ca});
+    }
+    faces = std::move(finer);
+  }
+  io::Mesh mesh;
+  for (const Vec3d& d : points) {
+    const double bump = 1 + 0.12 * std::sin(3 * d.x + 0.5) * std::cos(2 * d.y) + 0.08 * std::sin(4 * d.z + 1);
+    const Vec3d p = d * (radius * bump);
+    mesh.positions.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z));
+  }
+  mesh.triangles = std::move(faces);
   return mesh;
 }
 
