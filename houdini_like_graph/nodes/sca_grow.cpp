@@ -74,6 +74,32 @@ nlohmann::json effective_cloud_settings(const io::PointCloud& points, const sca:
   return out;
 }
 
+// The root for root_from: the attraction points' centroid dropped straight down (-Y) onto the
+// highest triangle of `ground` below it (a vertical ray against every triangle, in doubles).
+Vec3d drop_onto(const io::Mesh& ground, const io::PointCloud& points, const CookContext& c) {
+  if (points.size() == 0) c.fail("root_from: there are no attraction points to drop a root from");
+  Vec3d centroid(0.0);
+  for (const Vec3f& p : points.positions) centroid += Vec3d(p);
+  centroid = centroid / static_cast<double>(points.size());
+  double best = -std::numeric_limits<double>::infinity();
+  for (const io::Triangle& t : ground.triangles) {
+    const Vec3d a(ground.positions[t[0]]), b(ground.positions[t[1]]), d(ground.positions[t[2]]);
+    // Barycentric coordinates of (x, z) in the triangle's projection onto the XZ plane.
+    const double det = (b.x - a.x) * (d.z - a.z) - (d.x - a.x) * (b.z - a.z);
+    if (det == 0) continue;
+    const double u = ((centroid.x - a.x) * (d.z - a.z) - (d.x - a.x) * (centroid.z - a.z)) / det;
+    const double v = ((b.x - a.x) * (centroid.z - a.z) - (centroid.x - a.x) * (b.z - a.z)) / det;
+    if (u < 0 || v < 0 || u + v > 1) continue;
+    const double y = a.y + u * (b.y - a.y) + v * (d.y - a.y);
+    if (y <= centroid.y && y > best) best = y;
+  }
+  if (!(best > -std::numeric_limits<double>::infinity())) {
+    c.fail("root_from: no part of the ground lies below the attraction points' centroid (" + format_number(centroid.x) + ", " +
+           format_number(centroid.y) + ", " + format_number(centroid.z) + ")");
+  }
+  return Vec3d(centroid.x, best, centroid.z);
+}
+
 void check_range(const nlohmann::json& p, const char* name) {
   if (p[name][0].get<double>() > p[name][1].get<double>()) {
     throw ParamProblem(name, "expected [min, max] with min <= max, got [" + format_number(p[name][0].get<double>()) +
@@ -90,6 +116,10 @@ NodeSpec declare_sca_grow() {
   spec.input("attractors", {DataKind::kPoints}, "attraction points, with their per-point settings")
       .optional_input("roots", {DataKind::kPoints}, "one tree grows from each point; default: the `root` parameter")
       .optional_input("obstacles", {DataKind::kLevelSet}, "a level set the tree never enters")
+      .optional_input("root_from", {DataKind::kMesh},
+                      "a ground mesh: the root is dropped from the attraction points' centroid straight down (-Y) onto "
+                      "it (the highest surface below the centroid), instead of the `root` parameter; a level set "
+                      "ground goes through convert_vdb first. For a forest, scatter roots on the ground instead")
       .outputs(DataKind::kSkeleton)
       .uses(kUsesName)
       .param(param::vec3("root", {0, 0, 0}, "where the tree starts when no roots are connected").at_least(-1e6).at_most(1e6).in("world units"))
@@ -184,15 +214,20 @@ NodeSpec declare_sca_grow() {
     sca::GrowthInput input;
     input.points = &c.input_as<PointsData>(0).points();
     std::unique_ptr<LevelSetObstacle> obstacle;
+    const io::Mesh* ground = nullptr;
     for (std::size_t i = 1; i < c.input_count(); ++i) {
       if (c.input(i)->kind() == DataKind::kPoints) {
         for (const Vec3f& p : c.input_as<PointsData>(i).points().positions) input.roots.emplace_back(p);
         if (input.roots.empty()) c.fail("the roots input has no points");
+      } else if (c.input(i)->kind() == DataKind::kMesh) {
+        ground = &c.input_as<MeshData>(i).mesh();
       } else {
         obstacle = std::make_unique<LevelSetObstacle>(c.input_as<LevelSetData>(i).level_set());
         input.obstacle = obstacle.get();
       }
     }
+    if (ground && !input.roots.empty()) c.fail("both roots and root_from are connected; connect one of them");
+    if (ground) input.roots.push_back(drop_onto(*ground, *input.points, c));
     if (input.roots.empty()) input.roots.push_back(c.vec3("root"));
     for (std::size_t i = 0; i < input.points->size(); ++i) {
       const std::int32_t target = input.points->target_tree[i];

@@ -1,8 +1,11 @@
 // sca_grow through the binary: reports, roots, skeleton files, warnings and the example error.
+#include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "core/math.h"
 #include "support/support.h"
 
 namespace fs = std::filesystem;
@@ -88,4 +91,60 @@ TEST_F(GrowthGraph, OutOfReachWarnsAndBadValuesAreGraphErrors) {
   EXPECT_EQ(example.exit_code, 2);
   EXPECT_EQ(example.err, "error: " + (dir_ / "bad.json").string() +
                              ":7: node 'tree' (sca_grow): parameter 'segment_length': expected a number > 0, got -1\n");
+}
+
+// root_from drops the root from the attraction points' centroid straight down onto the ground
+// mesh: onto the highest surface below it, not one above it; a ground that is nowhere below is an
+// error naming the input.
+TEST_F(GrowthGraph, RootFromDropsTheRootOntoTheGroundBelowTheCentroid) {
+  // A tilted ground y = 0.2 + 0.1 x - 0.05 z, and a roof at y = 5 above everything.
+  auto plane = [](double x, double z) { return 0.2 + 0.1 * x - 0.05 * z; };
+  std::ostringstream obj;
+  for (const double x : {-5.0, 5.0})
+    for (const double z : {-5.0, 5.0}) obj << "v " << x << " " << plane(x, z) << " " << z << "\n";
+  for (const double x : {-5.0, 5.0})
+    for (const double z : {-5.0, 5.0}) obj << "v " << x << " 5 " << z << "\n";
+  obj << "f 1 2 4\nf 1 4 3\nf 5 6 8\nf 5 8 7\n";
+  test::write_text(dir_ / "ground.obj", obj.str());
+  // Attraction points whose centroid is known: a ring around (0.7, 2, -0.4).
+  std::ostringstream xyz;
+  for (int i = 0; i < 400; ++i) {
+    const double a = 2 * kPi * i / 400;
+    xyz << 0.7 + 0.6 * std::cos(a) << " " << 2 + 0.3 * std::sin(3 * a) << " " << -0.4 + 0.6 * std::sin(a) << "\n";
+  }
+  test::write_text(dir_ / "cloud.xyz", xyz.str());
+  auto graph = [&](const std::string& ground) {
+    test::write_text(dir_ / "g.json", R"json({"format": "scatree-graph/1", "nodes": {
+      "ground": {"type": "file_mesh", "params": {"path": ")json" + ground + R"json("}},
+      "cloud":  {"type": "file_points", "params": {"path": "cloud.xyz"}},
+      "tree":   {"type": "sca_grow", "inputs": {"attractors": "cloud", "root_from": "ground"},
+                 "params": {"segment_length": 0.05, "influence_radius": 0.5, "trunk": true}},
+      "obj":    {"type": "rop_skeleton", "inputs": ["tree"], "params": {"path": "out/tree.obj"}}}})json");
+    return test::run_scatree({"run", (dir_ / "g.json").string(), "--quiet"});
+  };
+  const auto grown = graph("ground.obj");
+  ASSERT_EQ(grown.exit_code, 0) << grown.err;
+  std::istringstream in(test::read_text(dir_ / "out" / "tree.obj"));
+  std::string line;
+  while (std::getline(in, line) && line.rfind("v ", 0) != 0) {
+  }
+  std::istringstream vertex(line);  // the root is the first vertex
+  std::string tag;
+  double x = 0, y = 0, z = 0;
+  vertex >> tag >> x >> y >> z;
+  ASSERT_EQ(tag, "v");
+  double cx = 0, cz = 0;
+  for (int i = 0; i < 400; ++i) cx += 0.7 + 0.6 * std::cos(2 * kPi * i / 400), cz += -0.4 + 0.6 * std::sin(2 * kPi * i / 400);
+  cx /= 400, cz /= 400;
+  EXPECT_NEAR(x, cx, 1e-5);
+  EXPECT_NEAR(z, cz, 1e-5);
+  EXPECT_NEAR(y, plane(cx, cz), 1e-5);  // the ground, not the roof above the points
+
+  test::write_text(dir_ / "far.obj", "v 10 0 10\nv 11 0 10\nv 10 0 11\nf 1 2 3\n");
+  fs::remove_all(dir_ / "out");
+  const auto missed = graph("far.obj");
+  EXPECT_NE(missed.exit_code, 0);
+  EXPECT_NE(missed.err.find("root_from: no part of the ground lies below"), std::string::npos) << missed.err;
+  EXPECT_NE(missed.err.find("'tree'"), std::string::npos) << missed.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "tree.obj"));
 }
