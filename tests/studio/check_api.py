@@ -147,7 +147,9 @@ try:
     slow = threading.Thread(target=cook_in_background, args=("running", "tubes"))
     slow.start()
     time.sleep(0.3)
-    waiting = [threading.Thread(target=cook_in_background, args=(key, "tree")) for key in ("older", "newer")]
+    # The older one cooks the slow tubes too (the cancelled cook left them uncached), so it is still
+    # running or waiting when the newer one comes in, however fast a cancelled cook stops.
+    waiting = [threading.Thread(target=cook_in_background, args=(key, node)) for key, node in (("older", "tubes"), ("newer", "tree"))]
     for thread in waiting:
         thread.start()
         time.sleep(0.1)
