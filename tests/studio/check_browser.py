@@ -13,12 +13,11 @@ import subprocess
 import sys
 import time
 
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from studio_browser import CANVAS_PIXELS, chromium, counter  # noqa: E402
 from studio_server import Server, copy_default_scene  # noqa: E402
 
 scatree, source, scratch = sys.argv[1:4]
@@ -33,40 +32,19 @@ def check(condition, message):
         failures.append(message)
 
 
-# How many canvas pixels differ from the background, and a fingerprint of them.
-CANVAS_PIXELS = """
-const canvas = document.querySelector('#viewport canvas');
-const gl = canvas.getContext('webgl2') || canvas.getContext('webgl');
-const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
-const pixels = new Uint8Array(w * h * 4);
-gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
-let lit = 0, hash = 0;
-for (let i = 0; i < pixels.length; i += 4) {
-  const background = Math.abs(pixels[i] - 0x26) + Math.abs(pixels[i + 1] - 0x28) + Math.abs(pixels[i + 2] - 0x2c) < 12;
-  if (!background) { lit++; hash = (hash * 31 + i + pixels[i] + pixels[i + 1]) | 0; }
-}
-return [lit, hash, w, h];
-"""
-
-
 def node_count(text):
     match = re.search(r"(\d+) nodes", text)
     return int(match.group(1)) if match else None
 
 
 def cooks(driver):
-    return int(driver.find_element(By.TAG_NAME, "body").get_attribute("data-cooks") or 0)
+    return counter(driver, "cooks")
 
 
-options = webdriver.ChromeOptions()
-for argument in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,800",
-                 "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"]:
-    options.add_argument(argument)
-options.binary_location = "/usr/bin/chromium"
 server = Server(scatree, graph)
 driver = None
 try:
-    driver = webdriver.Chrome(options=options, service=Service("/usr/bin/chromedriver"))
+    driver = chromium()
     wait = WebDriverWait(driver, 60, poll_frequency=0.02)
     start = time.perf_counter()
     driver.get(server.url)
