@@ -81,7 +81,8 @@ add_test(NAME Farm.RandomBatchInChunksIsTheLocalBatch
                  $<TARGET_FILE:scatree> ${CMAKE_CURRENT_BINARY_DIR}/random_farm_check)
 
 # Every scene in scenes/ is a smoke test, run small (DETAIL 0.25, one frame) and checked for what it shows.
-foreach(scene default topiary spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral grow wind)
+foreach(scene default topiary spruce heart teapot krummholz weeping windswept cage squiggly selfgen forest roots coral grow wind
+              willow_layering)
   add_test(NAME Scene.${scene}
            COMMAND ${SCATREE_VENV}/bin/python ${PROJECT_SOURCE_DIR}/tests/scenes/check_scene.py
                    $<TARGET_FILE:scatree> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scene_check ${scene})

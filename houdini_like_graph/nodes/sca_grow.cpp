@@ -112,7 +112,9 @@ NodeSpec declare_sca_grow() {
                 "Grows a branch skeleton into attraction points by space colonization (Runions et al. 2007) with the "
                 "seed thesis's extensions: trunk, wobble, dynamic segment length and bias, per-point settings, "
                 "obstacles, several competing roots, self-generating clouds, leaf spots, branching angles, a "
-                "limit on branch order and clouds that target some trees or orders. Rules: docs/growth.md.");
+                "limit on branch order, clouds that target some trees or orders, layering (branches that reach "
+                "the ground root there as new trees) and suckers (shoots from the ground round the roots). "
+                "Rules: docs/growth.md.");
   spec.input("attractors", {DataKind::kPoints}, "attraction points, with their per-point settings")
       .optional_input("roots", {DataKind::kPoints}, "one tree grows from each point; default: the `root` parameter")
       .optional_input("obstacles", {DataKind::kLevelSet}, "a level set the tree never enters")
@@ -146,6 +148,20 @@ NodeSpec declare_sca_grow() {
       .param(param::integer("max_order", 0, "no node of a higher branch order (forks from the root at which it left "
                                             "the main axis; skeleton attribute `order`); 0 for no limit")
                  .at_least(0).at_most(1000000))
+      .param(param::flag("layering", false,
+                         "a branch that comes down to the ground (layering_ground_y) roots there: its tip stops, and a "
+                         "new tree (the next tree id) grows from the ground at that spot, as willows and brambles do"))
+      .param(param::number("layering_ground_y", 0.0, "the ground's height for layering").at_least(-1e6).at_most(1e6).in("world units"))
+      .param(param::integer("layering_min_depth", 10, "a branch roots only this many segments or more from its tree's root")
+                 .at_least(1).at_most(1000000).in("segments"))
+      .param(param::integer("sucker_start", 0, "the iteration in which each root first grows suckers, shoots from the "
+                                               "ground round it that compete with the tree; 0 for off")
+                 .at_least(0).at_most(10000000).in("iterations"))
+      .param(param::integer("sucker_interval", 0, "more suckers every this many iterations after sucker_start; 0 for once")
+                 .at_least(0).at_most(10000000).in("iterations"))
+      .param(param::integer("sucker_count", 1, "suckers each root grows each time").at_least(1).at_most(1000))
+      .param(param::number("sucker_radius", 0.3, "suckers start within this distance of their root, in its horizontal plane").above(0).at_most(1e6)
+                 .in("world units"))
       .param(param::flag("self_generate", false, "when growth stalls, spawn a new cloud ahead of a tip (up to max_clouds)"))
       .param(param::integer("max_clouds", 4, "self-generated clouds at most").at_least(0).at_most(10000))
       .param(param::choice("shape", "sphere", {"sphere", "box"}, "shape of self-generated clouds"))
@@ -166,6 +182,11 @@ NodeSpec declare_sca_grow() {
     check_range(p, "branch_angle_range");
     if (p["segment_length_range"][1].get<double>() > 0 && !(p["segment_length_range"][0].get<double>() > 0)) {
       throw ParamProblem("segment_length_range", "expected a minimum above 0 when the range is on");
+    }
+    const auto sucker_start = p["sucker_start"].get<long long>();
+    if (sucker_start > p["max_iterations"].get<long long>()) {
+      throw ParamProblem("sucker_start", "iteration " + std::to_string(sucker_start) + " comes after max_iterations (" +
+                                             std::to_string(p["max_iterations"].get<long long>()) + "), so no sucker would grow");
     }
   };
   spec.cooks([](CookContext& c) -> DataPtr {
@@ -194,6 +215,13 @@ NodeSpec declare_sca_grow() {
     s.branch_angle_min = angles[0];
     s.branch_angle_max = angles[1];
     s.max_order = static_cast<int>(c.integer("max_order"));
+    s.layering = c.flag("layering");
+    s.layering_ground_y = c.number("layering_ground_y");
+    s.layering_min_depth = static_cast<int>(c.integer("layering_min_depth"));
+    s.sucker_start = static_cast<int>(c.integer("sucker_start"));
+    s.sucker_interval = static_cast<int>(c.integer("sucker_interval"));
+    s.sucker_count = static_cast<int>(c.integer("sucker_count"));
+    s.sucker_radius = c.number("sucker_radius");
     s.clouds.enabled = c.flag("self_generate");
     s.clouds.max_clouds = static_cast<int>(c.integer("max_clouds"));
     s.clouds.shape = c.text("shape") == "box" ? sca::CloudShape::kBox : sca::CloudShape::kSphere;
@@ -229,7 +257,8 @@ NodeSpec declare_sca_grow() {
     if (ground && !input.roots.empty()) c.fail("both roots and root_from are connected; connect one of them");
     if (ground) input.roots.push_back(drop_onto(*ground, *input.points, c));
     if (input.roots.empty()) input.roots.push_back(c.vec3("root"));
-    for (std::size_t i = 0; i < input.points->size(); ++i) {
+    // With layering, trees past the roots' may grow, and a cloud may be meant for one of them.
+    for (std::size_t i = 0; i < input.points->size() && !s.layering; ++i) {
       const std::int32_t target = input.points->target_tree[i];
       if (target >= static_cast<std::int32_t>(input.roots.size())) {
         log_warning("node '" + c.node() + "': cloud " + std::to_string(input.points->cloud[i]) + " targets tree " +
@@ -259,6 +288,9 @@ NodeSpec declare_sca_grow() {
     nlohmann::json details = {{"stop", report.stop_reason}, {"points", report.points}, {"killed", report.killed},
                               {"clouds_spawned", report.clouds_spawned},
                               {"clouds", effective_cloud_settings(*input.points, s)}};
+    // Only where the rules are on, so that other reports are as they were.
+    if (s.layering) details["layered"] = report.layered;
+    if (s.sucker_start > 0) details["suckers"] = report.suckers;
     return std::make_shared<SkeletonData>(std::move(tree), details);
   });
   return spec;

@@ -93,7 +93,7 @@ class Engine {
       tree_.add_node(root, -1, s_.trunk, static_cast<std::int32_t>(r), 0);
       on_new_node();
     }
-    tree_.trees = static_cast<std::int32_t>(input.roots.size());
+    tree_.trees = input_roots_ = static_cast<std::int32_t>(input.roots.size());
     trunk_mode_ = s_.trunk;
     append_point_data(0);
     build_cells();
@@ -142,6 +142,8 @@ class Engine {
     r.points = cloud_.size();
     r.killed = killed_;
     r.clouds_spawned = spawned;
+    r.layered = layered_;
+    r.suckers = suckers_;
     return std::move(tree_);
   }
 
@@ -251,6 +253,7 @@ class Engine {
     n_hat_.emplace_back(0.0);
     attracted_.push_back(0);
     dirty_.push_back(0);
+    rooted_.push_back(0);
   }
 
   void mark_dirty(std::int32_t node) {
@@ -350,16 +353,46 @@ class Engine {
         proposals[k] = child;
       }
     });
+    const std::size_t before = tree_.size();
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       if (!proposals[k]) continue;
-      if (static_cast<std::int64_t>(tree_.size()) >= s_.max_nodes) break;
       const std::int32_t v = candidates[k];
       const std::size_t vi = static_cast<std::size_t>(v);
-      const std::int32_t child = tree_.add_node(*proposals[k], v, trunk_mode_ && tree_.trunk[vi], tree_.tree[vi], iteration);
+      const Vec3d& c = *proposals[k];
+      // A layering child brings the new tree's root with it: two nodes, or none.
+      const bool layers = s_.layering && tree_.depth[vi] + 1 >= s_.layering_min_depth &&
+                          tree_.positions[vi].y > s_.layering_ground_y && c.y <= s_.layering_ground_y;
+      if (static_cast<std::int64_t>(tree_.size()) + (layers ? 2 : 1) > s_.max_nodes) break;
+      const std::int32_t child = tree_.add_node(c, v, trunk_mode_ && tree_.trunk[vi], tree_.tree[vi], iteration);
       on_new_node();
       children_[vi].push_back(child);
       // Its next child starts a branch, and so is bent by the branching angle: not a repeat.
       if (children_[vi].size() == 1 && rules::limits_branch_angle(s_)) mark_dirty(v);
+      if (layers) {
+        rooted_[static_cast<std::size_t>(child)] = 1;
+        tree_.add_node(Vec3d(c.x, s_.layering_ground_y, c.z), -1, false, tree_.trees++, iteration);
+        on_new_node();
+        ++layered_;
+      }
+    }
+    // Suckers only where something grew: they do not keep a stalled run going.
+    if (tree_.size() > before && rules::sucker_iteration(s_, iteration)) add_suckers(iteration);
+  }
+
+  // Suckers: new children of the input roots, in the horizontal plane round each, after the grown children.
+  void add_suckers(int iteration) {
+    for (std::int32_t root = 0; root < input_roots_; ++root) {
+      const auto r = static_cast<std::size_t>(root);
+      for (const Vec3d& spot : rules::sucker_spots(s_, iteration, r, tree_.positions[r])) {
+        if (obstacle_ && !(obstacle_->distance(spot) > 0.0)) continue;
+        if (static_cast<std::int64_t>(tree_.size()) >= s_.max_nodes) return;
+        const std::int32_t child = tree_.add_node(spot, root, trunk_mode_ && tree_.trunk[r], tree_.tree[r], iteration);
+        on_new_node();
+        children_[r].push_back(child);
+        ++suckers_;
+        // The root's next child is a branch now, which its points may not all see: looked at again.
+        mark_dirty(root);
+      }
     }
   }
 
@@ -380,7 +413,8 @@ class Engine {
         inside = inside && c[a] >= -reach_cells_ && c[a] < dims_[a] + reach_cells_;
       }
       node_cell[k] = UINT32_MAX;
-      if (!inside) continue;  // out of everyone's reach
+      // Out of everyone's reach, or a rooted tip, which points never see.
+      if (!inside || rooted_[static_cast<std::size_t>(first) + k]) continue;
       for (int a = 0; a < 3; ++a) c[a] = std::clamp(c[a], 0, dims_[a] - 1);
       node_cell[k] = static_cast<std::uint32_t>(cell_index(c));
       if (stamp_[node_cell[k]] != epoch_) {
@@ -589,7 +623,7 @@ class Engine {
   void update_trunk(std::int32_t first, std::int32_t last) {
     std::vector<std::int32_t> trunk_nodes;
     for (std::int32_t node = first; node < last; ++node) {
-      if (tree_.trunk[static_cast<std::size_t>(node)]) trunk_nodes.push_back(node);
+      if (tree_.trunk[static_cast<std::size_t>(node)] && !rooted_[static_cast<std::size_t>(node)]) trunk_nodes.push_back(node);
     }
     const std::size_t n = pts_.size();
     std::vector<std::int32_t> want(n, -2);
@@ -652,7 +686,7 @@ class Engine {
         const double dx = pts_[p].x - q.x, dy = pts_[p].y - q.y, dz = pts_[p].z - q.z;
         const double d2 = dx * dx + dy * dy + dz * dz;
         const auto node = static_cast<std::int32_t>(v);
-        if (targeted_ && !sees(p, node)) continue;
+        if (rooted_[v] || (targeted_ && !sees(p, node))) continue;
         if (d2 < dk2_[p] && better(d2, node, killer_d2, killer)) killer_d2 = d2, killer = node;
         if (d2 < di2_[p] && better(d2, node, best_a_d2_[p], best_a_[p])) best_a_d2_[p] = d2, best_a_[p] = node;
         if (trunk_mode_ && tree_.trunk[v] && better(d2, node, best_t_d2_[p], best_t_[p])) best_t_d2_[p] = d2, best_t_[p] = node;
@@ -689,6 +723,8 @@ class Engine {
   bool trunk_mode_ = false;
   bool reconsider_all_ = false;
   bool targeted_ = false;  // some point targets fewer than all nodes
+  std::int32_t input_roots_ = 0;
+  int layered_ = 0, suckers_ = 0;
 
   Vec3d lo_{0.0};
   double h_ = 1.0;
@@ -707,6 +743,8 @@ class Engine {
   // first child (kFirstChild, of v's order) or as a branch (kBranch, of the next order).
   static constexpr char kFirstChild = 1, kBranch = 2;
   std::vector<char> attracted_, dirty_;
+  // Per node: a tip that rooted by layering. Points never see it: it neither attracts nor kills.
+  std::vector<char> rooted_;
   std::vector<std::int32_t> dirty_list_;
 };
 

@@ -67,6 +67,19 @@ struct GrowthSettings {
   double branch_angle_min = 0.0;  // degrees
   double branch_angle_max = 180.0;
   int max_order = 0;  // no node of a higher branch order (skeleton::Skeleton::order); 0: unlimited
+  // Layering: a branch that comes down to the ground (the plane y = layering_ground_y) at least
+  // layering_min_depth segments from its tree's root roots there: its tip stops, and a new tree
+  // (the next tree id) grows from the ground above or below the tip.
+  bool layering = false;
+  double layering_ground_y = 0.0;  // world units
+  int layering_min_depth = 10;     // segments
+  // Suckering: at iteration sucker_start, and every sucker_interval iterations after it (0: only
+  // then), each input root grows sucker_count shoots: children of the root within sucker_radius of
+  // it in its horizontal plane, if some child grew in that iteration. sucker_start 0: off.
+  int sucker_start = 0;       // iteration
+  int sucker_interval = 0;    // iterations
+  int sucker_count = 1;
+  double sucker_radius = 0.3;  // world units
   CloudSpawnSettings clouds;
   LeafSettings leaves;
   std::uint64_t seed = 0;  // key of every random stream
@@ -83,6 +96,8 @@ struct GrowthReport {
   std::size_t points = 0;  // including spawned clouds
   std::size_t killed = 0;
   int clouds_spawned = 0;
+  int layered = 0;  // trees rooted by layering
+  int suckers = 0;
   std::string stop_reason;
   bool out_of_reach = false;  // stopped at once: no point within reach and no trunk
 };

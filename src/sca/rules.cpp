@@ -114,6 +114,24 @@ std::optional<Vec3d> place_child(const Vec3d& v, const Vec3d& direction, double 
   return std::nullopt;
 }
 
+bool sucker_iteration(const GrowthSettings& s, int iteration) {
+  if (s.sucker_start <= 0 || iteration < s.sucker_start) return false;
+  if (s.sucker_interval <= 0) return iteration == s.sucker_start;
+  return (iteration - s.sucker_start) % s.sucker_interval == 0;
+}
+
+std::vector<Vec3d> sucker_spots(const GrowthSettings& s, int iteration, std::size_t root, const Vec3d& base) {
+  RandomStream random = stream(s.seed, Purpose::kSucker, static_cast<std::uint64_t>(iteration), root);
+  std::vector<Vec3d> spots;
+  for (int k = 0; k < s.sucker_count; ++k) {
+    // Uniform by area: the radius is the square root of a uniform fraction.
+    const double distance = s.sucker_radius * std::sqrt(random.uniform());
+    const double angle = random.uniform() * 2 * kPi;
+    spots.push_back(base + Vec3d(distance * std::cos(angle), 0.0, distance * std::sin(angle)));
+  }
+  return spots;
+}
+
 void spawn_leaves(const GrowthSettings& s, int iteration, std::size_t point, float leaf_chance, std::int32_t node,
                   const Vec3d& node_position, std::vector<skeleton::LeafSpot>& out) {
   if (!(leaf_chance > 0.0f) || s.leaves.per_spawn <= 0) return;

@@ -11,7 +11,7 @@
 
 namespace scatree::sca::rules {
 
-enum class Purpose : std::uint64_t { kSegment = 1, kBias = 2, kWobble = 3, kLeaves = 4, kCloud = 5 };
+enum class Purpose : std::uint64_t { kSegment = 1, kBias = 2, kWobble = 3, kLeaves = 4, kCloud = 5, kSucker = 6 };
 
 RandomStream stream(std::uint64_t seed, Purpose purpose, std::uint64_t a, std::uint64_t b = 0);
 Vec3d random_unit_vector(RandomStream& random);
@@ -54,6 +54,13 @@ std::optional<Vec3d> place_child(const Vec3d& v, const Vec3d& direction, double 
 inline constexpr double kOutwardLean = 0.25;
 // Two children closer than this fraction of D coincide.
 inline constexpr double kCoincide = 1e-3;
+
+// Whether suckers grow in this iteration (1-based).
+bool sucker_iteration(const GrowthSettings& s, int iteration);
+// The spots of the suckers that input root `root` (at `base`) grows in `iteration`: sucker_count
+// points uniform in the disc of sucker_radius round the root in its horizontal plane, drawn from
+// stream (sucker, iteration, root).
+std::vector<Vec3d> sucker_spots(const GrowthSettings& s, int iteration, std::size_t root, const Vec3d& base);
 
 // Leaf spots for point `point` killed by `node` in `iteration`, appended to `out`, if its leaf
 // chance draw succeeds.

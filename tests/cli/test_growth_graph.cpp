@@ -148,3 +148,36 @@ TEST_F(GrowthGraph, RootFromDropsTheRootOntoTheGroundBelowTheCentroid) {
   EXPECT_NE(missed.err.find("'tree'"), std::string::npos) << missed.err;
   EXPECT_FALSE(fs::exists(dir_ / "out" / "tree.obj"));
 }
+
+// Layering and suckers through the binary: the report counts them, only where they are on, and
+// suckers that could never start are an error.
+TEST_F(GrowthGraph, SuckersAndLayeringAreReportedAndSuckersPastTheLastIterationAreAnError) {
+  auto tree_output = [&](const std::vector<std::string>& sets) {
+    std::vector<std::string> args = {"run", (dir_ / "tree.json").string(), "--report", (dir_ / "r.json").string(), "--quiet"};
+    for (const std::string& set : sets) args.insert(args.end(), {"--set", set});
+    const auto result = test::run_scatree(args);
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+    const json report = json::parse(test::read_text(dir_ / "r.json"));
+    for (const auto& entry : report["nodes"]) {
+      if (entry["name"] == "tree") return entry["output"];
+    }
+    return json();
+  };
+  const json plain = tree_output({});
+  EXPECT_FALSE(plain.contains("suckers"));
+  EXPECT_FALSE(plain.contains("layered"));
+  // Two roots, two suckers each, once.
+  const json suckered = tree_output({"tree.sucker_start=5", "tree.sucker_count=2"});
+  EXPECT_EQ(suckered["suckers"], 4);
+  EXPECT_EQ(suckered["trees"], 2);
+  EXPECT_GT(suckered["nodes"].get<int>(), plain["nodes"].get<int>());
+  // The crown is far above the ground: nothing comes down to it.
+  const json layered = tree_output({"tree.layering=true"});
+  EXPECT_EQ(layered["layered"], 0);
+  EXPECT_EQ(layered["nodes"], plain["nodes"]);
+
+  const auto late = test::run_scatree({"run", (dir_ / "tree.json").string(), "--set", "tree.sucker_start=2000"});
+  EXPECT_EQ(late.exit_code, 2);
+  EXPECT_EQ(late.err, "error: command line (--set tree.sucker_start=2000): node 'tree' (sca_grow): parameter "
+                      "'sucker_start': iteration 2000 comes after max_iterations (1000), so no sucker would grow\n");
+}

@@ -1,8 +1,9 @@
 // The plain reference of the growth rules (docs/growth.md): every live point against every node,
 // every iteration, with no caching and no spatial structure. It shares only the rule primitives
 // of sca/rules.h (random draws, direction finishing, obstacle placement, leaf spots, spawned
-// clouds, the branching angle's bend); the search, association, targets, branch orders, summation
-// order, growth order, kills and the trunk rule are written here again from the document.
+// clouds, the branching angle's bend, the suckers' spots); the search, association, targets,
+// branch orders, summation order, growth order, kills, the trunk rule, layering and where suckers
+// go are written here again from the document.
 #pragma once
 
 #include <cmath>
@@ -22,10 +23,12 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
   skeleton::Skeleton tree;
   std::vector<std::vector<std::int32_t>> children;
   std::vector<std::int32_t> order;  // branch orders, kept here apart from the skeleton's own
+  std::vector<char> rooted;         // tips that rooted by layering: no point sees them
   for (std::size_t r = 0; r < input.roots.size(); ++r) {
     tree.add_node(input.roots[r], -1, s.trunk, static_cast<std::int32_t>(r), 0);
     children.emplace_back();
     order.push_back(0);
+    rooted.push_back(0);
   }
   tree.trees = static_cast<std::int32_t>(input.roots.size());
   bool trunk_mode = s.trunk;
@@ -38,10 +41,10 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
     const double dz = static_cast<double>(points.positions[p].z) - q.z;
     return dx * dx + dy * dy + dz * dz;
   };
-  // A point sees only the nodes it targets: their tree id and order.
+  // A point sees only the nodes it targets (their tree id and order), and never a rooted tip.
   auto sees = [&](std::size_t p, std::size_t v) {
     const std::int32_t t = points.target_tree[p];
-    return (t == -1 || t == tree.tree[v]) && order[v] >= points.target_order_min[p] && order[v] <= points.target_order_max[p];
+    return !rooted[v] && (t == -1 || t == tree.tree[v]) && order[v] >= points.target_order_min[p] && order[v] <= points.target_order_max[p];
   };
   // Every live point within its kill distance of any node dies; the nearest such node (lowest
   // index on ties) is the one that may grow its leaves.
@@ -133,15 +136,43 @@ inline skeleton::Skeleton reference_grow(const sca::GrowthInput& input, const sc
       if (!coincides) grown.emplace_back(static_cast<std::int32_t>(v), *child);
     }
     std::size_t added = 0;
-    for (const auto& [v, position] : grown) {
-      if (static_cast<std::int64_t>(tree.size()) >= s.max_nodes) break;
-      const std::size_t vi = static_cast<std::size_t>(v);
-      const std::int32_t child = tree.add_node(position, v, trunk_mode && tree.trunk[vi], tree.tree[vi], iteration);
-      order.push_back(order[vi] + (children[vi].empty() ? 0 : 1));
+    // A new node, with the reference's own bookkeeping: its order, children and rooted flag.
+    auto add = [&](const Vec3d& position, std::int32_t up, bool trunk, std::int32_t tree_id) {
+      const std::int32_t node = tree.add_node(position, up, trunk, tree_id, iteration);
+      order.push_back(up < 0 ? 0 : order[static_cast<std::size_t>(up)] + (children[static_cast<std::size_t>(up)].empty() ? 0 : 1));
       tree.order.back() = order.back();
       children.emplace_back();
-      children[vi].push_back(child);
+      rooted.push_back(0);
+      if (up >= 0) children[static_cast<std::size_t>(up)].push_back(node);
       ++added;
+      return node;
+    };
+    for (const auto& [v, position] : grown) {
+      const std::size_t vi = static_cast<std::size_t>(v);
+      // Layering: a child at or below the ground, from a node above it, far enough from its root.
+      const double ground = s.layering_ground_y;
+      const bool layers = s.layering && position.y <= ground && tree.positions[vi].y > ground &&
+                          tree.depth[vi] + 1 >= s.layering_min_depth;
+      if (static_cast<std::int64_t>(tree.size()) + (layers ? 2 : 1) > s.max_nodes) break;
+      const std::int32_t child = add(position, v, trunk_mode && tree.trunk[vi], tree.tree[vi]);
+      if (layers) {
+        rooted[static_cast<std::size_t>(child)] = 1;
+        add(Vec3d(position.x, ground, position.z), -1, false, tree.trees++);
+      }
+    }
+    // Suckers: after the children, if any grew, root by root, each spot outside the obstacle.
+    if (added > 0 && rules::sucker_iteration(s, iteration)) {
+      bool full = false;
+      for (std::size_t r = 0; r < input.roots.size() && !full; ++r) {
+        for (const Vec3d& spot : rules::sucker_spots(s, iteration, r, tree.positions[r])) {
+          if (input.obstacle && !(input.obstacle->distance(spot) > 0.0)) continue;
+          if (static_cast<std::int64_t>(tree.size()) >= s.max_nodes) {
+            full = true;
+            break;
+          }
+          add(spot, static_cast<std::int32_t>(r), trunk_mode && tree.trunk[r], tree.tree[r]);
+        }
+      }
     }
     if (added == 0) {
       if (s.clouds.enabled && spawned < s.clouds.max_clouds) {

@@ -574,3 +574,265 @@ TEST(Targets, OneCloudFeedsTreeOneAloneAndAnotherOnlyTwigsOfOrderTwoAndMore) {
   const skeleton::Skeleton open = sca::grow(input, s);
   EXPECT_GT(std::count(open.tree.begin(), open.tree.end(), 0), 100);
 }
+
+namespace {
+
+// One of the randomized cases with layering (case `index` % 3 == 0), suckers (1) or both (2). The
+// ground for layering lies inside the clouds (their centres are at heights 1 to 1.8), so branches
+// that hang from above reach it and root among the points below; suckers start on the ground round
+// the roots, and a low cloud beside the first root gives them something to compete for.
+Case make_case_with_layering_and_suckers(int index) {
+  Case c = make_case(2000 + index);
+  RandomStream r(static_cast<std::uint64_t>(index), "growth-case-layering-suckers");
+  sca::GrowthSettings& s = c.settings;
+  if (!s.trunk) c.description += ", trunk";
+  s.trunk = true;
+  const int kind = index % 3;
+  if (kind == 0 || kind == 2) {
+    s.layering = true;
+    s.layering_ground_y = r.uniform(0.8, 1.4);
+    s.layering_min_depth = 2 + static_cast<int>(r.uniform_int(14));
+    if (r.uniform() < 0.5) s.bias.y -= r.uniform(0.1, 0.4);  // hanging branches
+    c.description += ", layering at y " + std::to_string(s.layering_ground_y) + " from depth " +
+                     std::to_string(s.layering_min_depth) + ", bias y " + std::to_string(s.bias.y);
+  }
+  if (kind == 1 || kind == 2) {
+    s.sucker_start = 1 + static_cast<int>(r.uniform_int(20));
+    s.sucker_interval = r.uniform() < 0.4 ? 0 : 1 + static_cast<int>(r.uniform_int(12));
+    s.sucker_count = 1 + static_cast<int>(r.uniform_int(3));
+    s.sucker_radius = r.uniform(0.2, 0.6);
+    if (r.uniform() < 0.5) s.trunk_reach_kills = 200 + static_cast<int>(r.uniform_int(400));  // trunk suckers
+    io::PointCloud low = ball_points(400, c.roots[0] + Vec3d(0.4, 0.3, 0), 0.3, r.next_u64(), 0.3f, 0.05f);
+    for (std::size_t i = 0; i < low.size(); ++i) low.cloud[i] = 7;
+    c.points.append(low);
+    c.description += ", suckers from " + std::to_string(s.sucker_start) + " every " + std::to_string(s.sucker_interval) +
+                     ", " + std::to_string(s.sucker_count) + " within " + std::to_string(s.sucker_radius) +
+                     ", trunk reach kills " + std::to_string(s.trunk_reach_kills);
+  }
+  return c;
+}
+
+// The nodes that descend from a sucker (a child of a root standing on the root's plane), or -1.
+std::vector<std::int32_t> sucker_of(const skeleton::Skeleton& tree) {
+  std::vector<std::int32_t> from(tree.size(), -1);
+  for (std::size_t v = 0; v < tree.size(); ++v) {
+    const std::int32_t up = tree.parent[v];
+    if (up < 0) continue;
+    const auto u = static_cast<std::size_t>(up);
+    if (tree.parent[u] < 0 && tree.positions[v].y == tree.positions[u].y) {
+      from[v] = static_cast<std::int32_t>(v);
+    } else {
+      from[v] = from[u];
+    }
+  }
+  return from;
+}
+
+// Uniform points in a tube of `radius` round the quarter circle from (centre.x, centre.y + arc,
+// 0) over to (centre.x + arc, centre.y, 0): a path that leads a branch from the crown down.
+io::PointCloud arc_points(std::size_t n, const Vec3d& centre, double arc, double radius, std::uint64_t seed) {
+  io::PointCloud points;
+  RandomStream random(seed, "arc");
+  while (points.size() < n) {
+    const double t = random.uniform(0, kPi / 2);
+    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+    if (q.length2() > 1) continue;
+    const Vec3d on = centre + Vec3d(arc * std::sin(t), arc * std::cos(t), 0);
+    points.push_back(Vec3f(on + q * radius), 0.25f, 0.04f, 1.0f, 1.0f, 1);
+  }
+  return points;
+}
+
+}  // namespace
+
+TEST(Growth, FastPathMatchesThePlainReferenceWithLayeringAndSuckers) {
+  int cases = 0, changed = 0, layered_cases = 0, sucker_cases = 0, growing_suckers = 0;
+  for (int index = 0; index < 24; ++index) {
+    Case c = make_case_with_layering_and_suckers(index);
+    if (!roots_clear(c)) continue;
+    const sca::GrowthInput input = input_of(c);
+    sca::GrowthReport report;
+    const skeleton::Skeleton fast = sca::grow(input, c.settings, &report);
+    const skeleton::Skeleton reference = test::reference_grow(input, c.settings);
+    expect_same_tree(fast, reference, c.settings.segment_length, c.description);
+    EXPECT_EQ(fast.order, reference.order) << c.description;
+    EXPECT_EQ(fast.trees, reference.trees) << c.description;
+    EXPECT_EQ(fast.trees, static_cast<std::int32_t>(c.roots.size()) + report.layered) << c.description;
+    fast.validate();
+    layered_cases += report.layered > 0;
+    if (c.settings.sucker_start > 0 && report.iterations >= c.settings.sucker_start) {
+      sucker_cases += report.suckers > 0;
+      const std::vector<std::int32_t> from = sucker_of(fast);
+      growing_suckers += std::count_if(from.begin(), from.end(), [&](std::int32_t s) { return s >= 0; }) > report.suckers;
+    }
+    // The rules must change the tree, or this test checks nothing new.
+    Case plain = make_case(2000 + index);
+    plain.settings.trunk = true;
+    changed += !same_bytes(sca::grow(input_of(plain), plain.settings), fast);
+    ++cases;
+  }
+  EXPECT_GT(cases, 18);
+  EXPECT_GT(changed, cases * 3 / 4);
+  EXPECT_GE(layered_cases, 8);     // of the 16 cases with layering
+  EXPECT_GE(sucker_cases, 12);     // of the 16 with suckers
+  EXPECT_GE(growing_suckers, 6);   // suckers that grew on
+}
+
+TEST(Growth, LayeringAndSuckersGiveTheSameBytesOnOneAndTwoThreads) {
+  for (int index : {2, 5, 8}) {  // both rules at once
+    Case c = make_case_with_layering_and_suckers(index);
+    const sca::GrowthInput input = input_of(c);
+    skeleton::Skeleton one, two;
+    {
+      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
+      one = sca::grow(input, c.settings);
+    }
+    {
+      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
+      two = sca::grow(input, c.settings);
+    }
+    EXPECT_TRUE(same_bytes(one, two)) << c.description;
+    EXPECT_EQ(one.tree, two.tree) << c.description;
+  }
+}
+
+TEST(Layering, ABranchThatReachesTheGroundRootsThereAndANewTreeGrows) {
+  // A crown, and an arc of points that leads a branch from its side down past the ground (y = 0)
+  // at x = 1.4; above the landing, a cloud for the new tree to grow into. Every point makes a leaf
+  // where it dies, so the leaves tell which nodes killed.
+  io::PointCloud points = ball_points(1500, Vec3d(0, 1.6, 0), 0.5, 31, 0.3f, 0.04f);
+  for (std::size_t i = 0; i < points.size(); ++i) points.leaf_chance[i] = 1.0f;
+  points.append(arc_points(600, Vec3d(0, -0.2, 0), 1.6, 0.12, 32));
+  io::PointCloud landing = ball_points(600, Vec3d(1.6, 0.5, 0), 0.3, 33, 0.3f, 0.04f);
+  for (std::size_t i = 0; i < landing.size(); ++i) landing.cloud[i] = 2, landing.leaf_chance[i] = 1.0f, landing.target_tree[i] = 1;
+  points.append(landing);
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.04;
+  s.trunk = true;
+  s.trunk_reach_kills = 10;
+  const skeleton::Skeleton plain = sca::grow(input, s);
+  s.layering = true;
+  s.layering_ground_y = 0.0;
+  s.layering_min_depth = 20;
+  sca::GrowthReport report;
+  const skeleton::Skeleton tree = sca::grow(input, s, &report);
+  expect_same_tree(tree, test::reference_grow(input, s), s.segment_length, "layering");
+  tree.validate();
+  // Without layering, the arc's branch goes on below the ground, and there is one tree.
+  EXPECT_EQ(plain.trees, 1);
+  EXPECT_LT(std::min_element(plain.positions.begin(), plain.positions.end(),
+                             [](const Vec3d& a, const Vec3d& b) { return a.y < b.y; })->y, -0.05);
+  ASSERT_GE(report.layered, 1);
+  EXPECT_EQ(tree.trees, 1 + report.layered);
+  const auto kids = tree.children();
+  std::vector<std::size_t> sizes(static_cast<std::size_t>(tree.trees), 0);
+  for (std::int32_t id : tree.tree) sizes[static_cast<std::size_t>(id)]++;
+  std::int32_t next_id = 1;
+  for (std::size_t v = 1; v < tree.size(); ++v) {
+    if (tree.parent[v] >= 0) continue;
+    // A new root: the next tree id in node order, on the ground, born with the tip just before it.
+    EXPECT_EQ(tree.tree[v], next_id++);
+    EXPECT_EQ(tree.positions[v].y, 0.0);
+    EXPECT_EQ(tree.order[v], 0);
+    const std::size_t tip = v - 1;
+    EXPECT_EQ(tree.positions[tip].x, tree.positions[v].x);
+    EXPECT_EQ(tree.positions[tip].z, tree.positions[v].z);
+    EXPECT_LE(tree.positions[tip].y, 0.0);
+    EXPECT_EQ(tree.born[tip], tree.born[v]);
+    ASSERT_GE(tree.parent[tip], 0);
+    EXPECT_GT(tree.positions[static_cast<std::size_t>(tree.parent[tip])].y, 0.0);
+    EXPECT_GE(tree.depth[tip], s.layering_min_depth);
+    EXPECT_LT(tree.tree[tip], tree.tree[v]);
+    // The rooted tip stops: no child, and it kills nothing.
+    EXPECT_TRUE(kids[tip].empty());
+    for (const skeleton::LeafSpot& leaf : tree.leaves) EXPECT_NE(leaf.node, static_cast<std::int32_t>(tip));
+  }
+  // The first layered tree lands under the arc's end, and grows up into the cloud above it.
+  std::size_t first_root = 1;
+  while (tree.parent[first_root] >= 0) ++first_root;
+  EXPECT_GT(tree.positions[first_root].x, 1.2);
+  EXPECT_GT(sizes[1], 50u);
+  double top = -1;
+  for (std::size_t v = 0; v < tree.size(); ++v) {
+    if (tree.tree[v] == 1) top = std::max(top, tree.positions[v].y);
+  }
+  EXPECT_GT(top, 0.5);
+}
+
+TEST(Suckers, StartAfterTheirIterationRoundTheRootAndTakePoints) {
+  // A thin column of points leads the tree up to a crown; a low cloud beside the column's foot is
+  // what the suckers and the column's branches compete for. Every point makes a leaf where it dies.
+  io::PointCloud points = ball_points(2500, Vec3d(0, 1.6, 0), 0.6, 41, 0.3f, 0.04f);
+  RandomStream random(43, "column");
+  for (int k = 0; k < 300; ++k) {
+    const double a = random.uniform(0, 2 * kPi), r = 0.05 * std::sqrt(random.uniform());
+    points.push_back(Vec3f(Vec3d(r * std::cos(a), random.uniform(0.02, 1.1), r * std::sin(a))), 0.3f, 0.04f, 1.0f, 0.0f, 1);
+  }
+  io::PointCloud low = ball_points(800, Vec3d(0.35, 0.35, 0), 0.3, 42, 0.3f, 0.04f);
+  for (std::size_t i = 0; i < low.size(); ++i) low.cloud[i] = 2;
+  points.append(low);
+  for (std::size_t i = 0; i < points.size(); ++i) points.leaf_chance[i] = 1.0f;
+  sca::GrowthInput input;
+  input.points = &points;
+  input.roots = {Vec3d(0, 0, 0)};
+  sca::GrowthSettings s;
+  s.segment_length = 0.04;
+  sca::GrowthReport plain_report;
+  const skeleton::Skeleton plain = sca::grow(input, s, &plain_report);
+  s.sucker_start = 8;
+  s.sucker_interval = 6;
+  s.sucker_count = 3;
+  s.sucker_radius = 0.5;
+  sca::GrowthReport report;
+  const skeleton::Skeleton tree = sca::grow(input, s, &report);
+  expect_same_tree(tree, test::reference_grow(input, s), s.segment_length, "suckers");
+  ASSERT_GT(report.iterations, 40);
+  // Before the start the tree is the one grown without suckers, node for node.
+  std::size_t before = 0;
+  while (before < tree.size() && tree.born[before] < s.sucker_start) ++before;
+  ASSERT_GT(before, 5u);
+  for (std::size_t v = 0; v < before; ++v) {
+    ASSERT_EQ(tree.parent[v], plain.parent[v]);
+    ASSERT_EQ(tree.positions[v], plain.positions[v]);
+  }
+  // The suckers: 3 at iterations 8, 14, 20, ..., each a child of the root, on the root's plane
+  // within 0.3 of it, of order 1 and of the root's tree.
+  const Vec3d root = input.roots[0];
+  const std::vector<std::int32_t> from = sucker_of(tree);
+  int suckers = 0;
+  for (std::size_t v = 1; v < tree.size(); ++v) {
+    if (from[v] != static_cast<std::int32_t>(v)) continue;
+    ++suckers;
+    EXPECT_EQ(tree.parent[v], 0);
+    EXPECT_GE(tree.born[v], s.sucker_start);
+    EXPECT_EQ((tree.born[v] - s.sucker_start) % s.sucker_interval, 0) << "born " << tree.born[v];
+    EXPECT_EQ(tree.positions[v].y, root.y);
+    EXPECT_LE(std::hypot(tree.positions[v].x - root.x, tree.positions[v].z - root.z), s.sucker_radius);
+    EXPECT_EQ(tree.order[v], 1);
+    EXPECT_EQ(tree.tree[v], 0);
+  }
+  const int events = (report.iterations - s.sucker_start) / s.sucker_interval + 1;
+  EXPECT_EQ(suckers, 3 * events);
+  EXPECT_EQ(report.suckers, suckers);
+  // They spread round the root, not in one spot.
+  double spread = 0;
+  for (std::size_t v = 1; v < tree.size(); ++v) {
+    if (from[v] == static_cast<std::int32_t>(v)) spread = std::max(spread, (tree.positions[v] - root).length());
+  }
+  EXPECT_GT(spread, 0.25);
+  // Competition: suckers grow, and kill points (their leaves) that the tree without them took.
+  std::size_t sucker_nodes = 0, sucker_leaves = 0, tree_leaves = 0;
+  for (std::size_t v = 0; v < tree.size(); ++v) sucker_nodes += from[v] >= 0;
+  for (const skeleton::LeafSpot& leaf : tree.leaves) {
+    (from[static_cast<std::size_t>(leaf.node)] >= 0 ? sucker_leaves : tree_leaves)++;
+  }
+  EXPECT_GT(sucker_nodes, 100u + static_cast<std::size_t>(suckers));
+  EXPECT_GT(sucker_leaves, 100u);
+  EXPECT_LT(tree_leaves + 100, plain.leaves.size());
+  // Off by default: the same bytes as before.
+  s.sucker_start = 0;
+  EXPECT_TRUE(same_bytes(sca::grow(input, s), plain));
+}

@@ -243,6 +243,24 @@ elif scene == "wind":
         check(np.abs(length - rest_length).max() < 1e-4, f"segments keep their lengths: {np.abs(length - rest_length).max():.2e}")
         trunk_top = np.argmax(np.where(np.asarray(v["depth"]) <= 5, p[:, 1], -1e9))
         check(moved[trunk_top] < 0.2 * moved.max(), "the trunk barely moves while the twigs do")
+elif scene == "willow_layering":
+    # Hanging branches reach the ground and root: each new tree's root is on the ground (y = 0),
+    # right after the rooted tip that made it (a tip of an older tree, at or under the ground at
+    # the same x and z; roots and tips keep their places through skeleton_smooth, the nodes
+    # between them do not), and new trees grow up from there.
+    layered = grown["layered"]
+    check(layered >= 5 and grown["trees"] == 1 + layered, f"branches rooted: {layered} layered trees, {grown['trees']} trees")
+    kids = child_counts(parent)
+    roots = np.where(parent < 0)[0]
+    check(len(roots) == grown["trees"] and roots[0] == 0, f"one root per tree: {len(roots)}")
+    under = 0
+    for r in roots[1:]:
+        tip = r - 1
+        under += (p[r, 1] == 0 and tree_id[r] > tree_id[tip] and kids[tip] == 0 and p[tip, 1] <= 0
+                  and parent[tip] >= 0 and p[tip, 0] == p[r, 0] and p[tip, 2] == p[r, 2])
+    check(under == len(roots) - 1, f"each new root is on the ground under a branch that reached it: {under} of {len(roots) - 1}")
+    risen = sum(p[tree_id == t, 1].max() > 0.4 for t in range(1, grown["trees"]))
+    check(risen >= 5, f"new trees grow up from the ground: {risen} reach above y = 0.4")
 elif scene == "coral":
     holes = np.array([[0.45, 1.4, 0], [-0.45, 1.1, 0.25], [0, 1.7, -0.45]])
     d = np.min(np.linalg.norm(p[:, None, :] - holes[None, :, :], axis=2), axis=1)
