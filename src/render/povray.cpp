@@ -38,6 +38,25 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The two quality presets, from the study in tests/bench/povray (tools/bench povray; its table is
+// in issue 13's closing notes). Radiosity with fixed counts and no jitter, so every run gives the
+// same pixels; one bounce (recursion 2 costs about seven times the radiosity time for about 1%
+// more light).
+struct Preset {
+  int count;             // radiosity rays per sample
+  double error_bound;
+  double pretrace_end;   // of the image, the pretrace's finest pass (it starts at 0.08)
+  int nearest_count;
+  int light_samples;     // per side of the key's area light
+  int light_adaptive;    // its adaptive depth: 0 starts from the 4 corners
+  const char* aa;        // +A threshold
+  int aa_depth;          // +R, with +AM2
+  int prepass_width;     // the strip path's prepass is at most this wide (a whole divisor of the frame)
+};
+constexpr Preset kPreview{20, 0.6, 0.04, 5, 3, 0, "+A0.3", 1, 160};
+constexpr Preset kFinal{60, 0.6, 0.01, 10, 5, 1, "+A0.1", 3, 320};
+const Preset& preset(const std::string& quality) { return quality == "final" ? kFinal : kPreview; }
+
 // The pigment, normal and finish of each bark look, in pattern units of one uv tile (u around,
 // v along the branch: pattern y runs along it).
 const std::map<std::string, std::string>& bark_styles() {
@@ -383,14 +402,11 @@ void write_frame_scene(const fs::path& path, const FrameScene& s, SceneRole role
 std::string frame_scene_text(const FrameScene& s, SceneRole role) {
   std::ostringstream out;
   {
-    const bool final_quality = s.quality == "final";
+    const Preset& p = preset(s.quality);
     char buffer[512];
     out << "#version 3.7;\n";
-    // Radiosity without jitter-dependent sampling differences between runs: fixed counts. The
-    // presets come from tests/bench/povray/study.py (one bounce: recursion 2 costs about seven
-    // times the radiosity time for about 1% more light).
     char pretrace[64];
-    std::snprintf(pretrace, sizeof(pretrace), "pretrace_start 0.08 pretrace_end %.3g", final_quality ? 0.01 : 0.04);
+    std::snprintf(pretrace, sizeof(pretrace), "pretrace_start 0.08 pretrace_end %.3g", p.pretrace_end);
     // A strip loads the prepass's samples (+RFI): its own pretrace is one pass at the size of the
     // whole image (POV-Ray 3.7 always runs one), and always_sample off takes no new sample where
     // a loaded one fits.
@@ -398,7 +414,7 @@ std::string frame_scene_text(const FrameScene& s, SceneRole role) {
     std::snprintf(buffer, sizeof(buffer),
                   "global_settings { assumed_gamma 1.0 max_trace_level 8\n radiosity { count %d error_bound %.3g recursion_limit %d "
                   "%s nearest_count %d low_error_factor 0.5%s } }\n",
-                  final_quality ? 60 : 40, 0.6, 1, strip ? "pretrace_start 1 pretrace_end 1" : pretrace, final_quality ? 10 : 5,
+                  p.count, p.error_bound, 1, strip ? "pretrace_start 1 pretrace_end 1" : pretrace, p.nearest_count,
                   strip ? " always_sample off" : "");
     out << buffer;
     out << "#include \"" << s.include_name << "\"\n";
@@ -415,8 +431,8 @@ std::string frame_scene_text(const FrameScene& s, SceneRole role) {
       std::snprintf(buffer, sizeof(buffer), "light_source { %s color rgb <1.25,1.2,1.1> }\n", vec(key).c_str());
     } else {
       std::snprintf(buffer, sizeof(buffer),
-                    "light_source { %s color rgb <1.25,1.2,1.1> area_light <%.5g,0,0>, <0,0,%.5g>, %d, %d adaptive 1 circular orient }\n",
-                    vec(key).c_str(), size, size, final_quality ? 5 : 3, final_quality ? 5 : 3);
+                    "light_source { %s color rgb <1.25,1.2,1.1> area_light <%.5g,0,0>, <0,0,%.5g>, %d, %d adaptive %d circular orient }\n",
+                    vec(key).c_str(), size, size, p.light_samples, p.light_samples, p.light_adaptive);
     }
     out << buffer;
     out << "object { Scatree_Bark }\n";
@@ -451,9 +467,9 @@ fs::path find_povray() {
 }
 
 std::vector<std::string> render_options(const FrameScene& s) {
-  const bool final_quality = s.quality == "final";
+  const Preset& p = preset(s.quality);
   return {"+FE", "+UA", "+W" + std::to_string(s.width), "+H" + std::to_string(s.height), "-D", "-J", "+WT1",
-          final_quality ? "+A0.1" : "+A0.3", final_quality ? "+R3" : "+R1", "+AM2"};
+          p.aa, "+R" + std::to_string(p.aa_depth), "+AM2"};
 }
 
 const std::string& povray_version() {
@@ -625,15 +641,20 @@ void povray_pass(const fs::path& folder, const std::string& scene, const std::st
 
 // The strip path's version: bump it when the prepass, the strips or their assembly change what
 // lands in the pixels, so that frames rendered before render again.
-constexpr const char* kStripRecipe = "strips/1";
+constexpr const char* kStripRecipe = "strips/2";
 
-// The prepass renders at 1/divisor of the frame's size: its samples are placed in the world, and
-// pretrace_start/end are fractions of the image, so they come out as dense at any size; the
-// smaller image only takes fewer samples of its own where the pretrace left none.
-int prepass_divisor(int width) { return width >= 640 ? 4 : width >= 320 ? 2 : 1; }
+// The prepass renders at 1/divisor of the frame's size, at most the preset's prepass width wide
+// and at most a quarter: its samples are placed in the world, and pretrace_start/end are
+// fractions of the image, so they come out as dense at any size; the smaller image only takes
+// fewer samples of its own where the pretrace left none, and the strips take those (in parallel).
+int prepass_divisor(const FrameScene& s) {
+  const int widest = preset(s.quality).prepass_width;
+  const int base = s.width >= 640 ? 4 : s.width >= 320 ? 2 : 1;
+  return std::max(base, (s.width + widest - 1) / widest);
+}
 
 std::vector<std::string> prepass_options(const FrameScene& s, const std::string& samples_file) {
-  const int divisor = prepass_divisor(s.width);
+  const int divisor = prepass_divisor(s);
   // -A: no antialiasing; -RVP: the pretrace skips the lighting its samples do not use.
   return {"+FE", "+UA", "+W" + std::to_string((s.width + divisor - 1) / divisor), "+H" + std::to_string((s.height + divisor - 1) / divisor),
           "-D", "-J", "+WT1", "-A", "-RVP", "+RFO", "Radiosity_File_Name=" + samples_file};
@@ -688,7 +709,7 @@ std::vector<double> samples_per_row(const fs::path& samples, const FrameScene& s
 // or alpha 0.1 off a neighbour's). Deterministic, as the prepass is.
 std::vector<double> row_costs(const fs::path& samples, const Image& prepass, const FrameScene& s) {
   std::vector<double> cost = samples_per_row(samples, s);
-  const int divisor = prepass_divisor(s.width);
+  const int divisor = prepass_divisor(s);
   auto value = [&](int x, int y) {
     const float* p = prepass.at(x, y);
     return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2] + p[3];
@@ -772,7 +793,9 @@ class StripSlots {
 int auto_strip_count(const std::string& quality, int width, int height) {
   (void)width;
   // A preview's radiosity is cheap, so a second parse of the scene pays off only on a big frame:
-  // one strip per 360 rows (720 rows: 2). A final frame: one per 180 rows.
+  // one strip per 360 rows (720 rows: 2). A final frame: one per 180 rows (720 rows: 4; two bands
+  // per core even out what the cost estimate gets wrong: in 2 strips, 1280x720 final's took 186
+  // and 278 CPU seconds).
   if (quality != "final") return std::clamp(height / 360, 1, 8);
   return std::clamp(height / 180, 1, 8);
 }

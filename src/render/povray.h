@@ -89,9 +89,9 @@ struct FrameScene {
   int strips = 1;
 };
 
-// The strip count that `strips: 0` (auto) gives a frame: 1 for preview (parsing the scene is
-// most of a preview's time, and each strip parses it again); for final one strip per 180 rows,
-// at most 8 (2 at 640x360, 4 at 1280x720). Depends on nothing but these, so a frame's strips,
+// The strip count that `strips: 0` (auto) gives a frame: for preview one strip per 360 rows (1 at
+// 640x360, 2 at 1280x720: each strip parses the scene again); for final one per 180 rows, at
+// most 8 (2 at 640x360, 4 at 1280x720). Depends on nothing but these, so a frame's strips,
 // and with them its pixels, never depend on --threads or --jobs.
 int auto_strip_count(const std::string& quality, int width, int height);
 // The strips a frame really gets: `strips` (at least 1), but never fewer than 8 rows each.
@@ -137,7 +137,8 @@ void run_povray(const std::filesystem::path& pov, const std::filesystem::path& e
 
 // The strip path, for `strips` strips (1 too: the prepass and one strip).
 //  1. The prepass: the frame's scene (SceneRole::kPrepass) at a quarter of the size (half below
-//     640 pixels wide, full below 320), no antialiasing, saving every radiosity sample it takes
+//     640 pixels wide, full below 320; smaller still where the preset caps its width: a preview's
+//     at 160 pixels, a final's at 320), no antialiasing, saving every radiosity sample it takes
 //     (+RFO, Radiosity_File_Name) in the pretrace and where its own trace found none.
 //  2. The strips: horizontal bands of rows (+SR/+ER), each its own single-threaded POV-Ray
 //     process on SceneRole::kStrip, loading the prepass's samples (+RFI). The bands hold about

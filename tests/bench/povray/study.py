@@ -138,7 +138,7 @@ CHOSEN = {
     # affordable candidate met: two renders far above today's final differ by more than that, leaf by
     # leaf. c60 e0.8 +A0.2 +R2 is the one within the 1280x720 time target (mean 1.90%).
     "final": fin(count=60, error_bound=0.6, aa=0.1, depth=3),
-    "preview": pre(error_bound=0.6),
+    "preview": pre(error_bound=0.6, count=20, adaptive=0),  # since 2026-12-17 (window.py: half the CPU)
 }
 
 
