@@ -71,7 +71,7 @@ RandomStream CookContext::random(const std::string& purpose) const {
 void CookContext::fail(const std::string& message, const std::string& param) const {
   Where where = where_;
   where.param = param;
-  throw NodeError(where.prefix() + message);
+  throw NodeError(where.prefix() + message, where.node, param);
 }
 
 bool CookContext::range_bounds(Vec3d& lo, Vec3d& hi) const {

@@ -145,10 +145,19 @@ class CookContext {
   Vec3d range_lo_{0.0}, range_hi_{0.0};
 };
 
-// An error raised through CookContext::fail: its message is already complete.
+// A node's cook failed: raised through CookContext::fail, or any error of a cook, which the
+// evaluator gives its node's prefix. Its message is complete (the CLI prints it as it is); node
+// and param say where, for the studio to show it there (param empty where no one parameter is
+// to blame).
 class NodeError : public RuntimeError {
  public:
-  using RuntimeError::RuntimeError;
+  NodeError(const std::string& message, std::string node, std::string param)
+      : RuntimeError(message), node_(std::move(node)), param_(std::move(param)) {}
+  const std::string& node() const { return node_; }
+  const std::string& param() const { return param_; }
+
+ private:
+  std::string node_, param_;
 };
 
 }  // namespace scatree::graph

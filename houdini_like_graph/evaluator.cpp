@@ -220,7 +220,7 @@ Hash128 Evaluator::hash_one(const Instance& instance) const {
     try {
       hasher.add(hash_file(path));
     } catch (const Error& e) {
-      throw RuntimeError(graph_.where(*instance.node, param.name).prefix() + e.what());
+      throw NodeError(graph_.where(*instance.node, param.name).prefix() + e.what(), instance.node->name, param.name);
     }
   }
   hasher.add(params.dump());
@@ -332,11 +332,11 @@ void Evaluator::cook_one(Instance& instance) {
   } catch (const Interrupted&) {
     throw;
   } catch (const Error& e) {
-    throw RuntimeError(where.prefix() + e.what());
+    throw NodeError(where.prefix() + e.what(), node.name, "");
   } catch (const std::bad_alloc&) {
-    throw RuntimeError(where.prefix() + "out of memory");
+    throw NodeError(where.prefix() + "out of memory", node.name, "");
   } catch (const std::exception& e) {
-    throw RuntimeError(where.prefix() + e.what());
+    throw NodeError(where.prefix() + e.what(), node.name, "");
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   entries_.push_back(report_entry(node, instance.frame, seconds, cacheable ? "miss" : "off", data));

@@ -792,6 +792,9 @@ void serve(const ServeOptions& options) {
         send_json(response, 403, {{"error", e.what()}});
       } catch (const Superseded& e) {
         send_json(response, 409, {{"error", e.what()}, {"superseded", true}, {"cancelled", e.was_running}, {"stopped_early", e.stopped_early}});
+      } catch (const graph::NodeError& e) {
+        // A cook that failed: where, for the page to show it at the node and the parameter.
+        send_json(response, 400, {{"error", e.what()}, {"node", e.node()}, {"param", e.param()}});
       } catch (const GraphError& e) {
         send_json(response, 400, {{"error", e.what()}});
       } catch (const std::exception& e) {

@@ -2,7 +2,8 @@
 a person uses it: the page loads with the token, the network and the viewport appear with pixels
 drawn, a slider edit re-grows the tree (the status line gives a new node count, the canvas
 changes), undo and redo re-grow either tree, the growth scrubber draws fewer segments, a bad value shows the CLI's text at the
-parameter, and Save writes the edit alone into the file.
+parameter, Save writes the edit alone into the file, and a cook that fails shows the CLI's text in its node's panel with
+the node marked, until a good value cooks.
 
 usage: check_browser.py SCATREE SOURCE_DIR SCRATCH [SCREENSHOT.png]
 """
@@ -13,6 +14,7 @@ import subprocess
 import sys
 import time
 
+from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
 
@@ -122,6 +124,34 @@ try:
     changed = [(a, b) for a, b in zip(open(os.path.join(source, "scenes", "default.json")).read().splitlines(),
                                        open(graph).read().splitlines()) if a != b]
     check(changed == [('        "segment_length": 0.04,', '        "segment_length": 0.06,')], f"Save changed segment_length alone: {changed}")
+
+    # A cook that fails (a voxel too small for the budget): the CLI's text in the failing node's
+    # panel, the node marked in the network; a good value clears both.
+    driver.find_element(By.CSS_SELECTOR, '#network .node[data-node="tubes"] rect').click()
+    # (an expression, "0.008/sqrt($DETAIL)", so a text field)
+    voxel = wait.until(lambda d: d.find_element(By.CSS_SELECTOR, '#params .param[data-param="voxel_size"] input[type=text]'))
+    expression = voxel.get_attribute("value")
+    done = cooks(driver)
+    driver.execute_script("arguments[0].value = '0.00002'; arguments[0].dispatchEvent(new Event('change'));", voxel)
+    wait.until(lambda d: cooks(d) > done)  # the displayed skeleton does not need the tubes: it cooks
+    display = driver.find_element(By.CSS_SELECTOR, '#network .node[data-node="tubes"]')
+    ActionChains(driver).double_click(display.find_element(By.TAG_NAME, "rect")).perform()
+    shown = wait.until(lambda d: d.find_element(By.CSS_SELECTOR, "#params .cook-error").text)
+    cli = subprocess.run([scatree, "run", graph, "--node", "tubes", "--set", "tubes.voxel_size=0.00002"], capture_output=True, text=True)
+    check(cli.returncode == 1 and shown == cli.stderr.strip().splitlines()[-1].removeprefix("error: "),
+          f"the failed cook's error is the CLI's text, in its node's panel: {shown!r}")
+    check(driver.find_elements(By.CSS_SELECTOR, '#network .node.failed[data-node="tubes"]') and
+          len(driver.find_elements(By.CSS_SELECTOR, "#network .node.failed")) == 1, "the network marks the failed node alone")
+    check("error" in driver.find_element(By.ID, "status").get_attribute("class"), "the status line shows the error too")
+    done = cooks(driver)
+    voxel = driver.find_element(By.CSS_SELECTOR, '#params .param[data-param="voxel_size"] input')
+    driver.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('change'));", voxel, expression)
+    wait.until(lambda d: cooks(d) > done)
+    check(not driver.find_elements(By.CSS_SELECTOR, "#params .cook-error") and not driver.find_elements(By.CSS_SELECTOR, "#network .node.failed"),
+          "a good value cooks and clears the error")
+    done = cooks(driver)
+    ActionChains(driver).double_click(driver.find_element(By.CSS_SELECTOR, '#network .node[data-node="radii"] rect')).perform()
+    wait.until(lambda d: cooks(d) > done)
     if screenshot:
         driver.execute_script("arguments[0].value = arguments[0].max; arguments[0].dispatchEvent(new Event('input'));", scrubber)
         driver.save_screenshot(screenshot)
@@ -131,7 +161,9 @@ try:
     wait.until(lambda d: cooks(d) >= 1)
     timing = driver.execute_script("const t = performance.getEntriesByType('navigation')[0]; return [t.domContentLoadedEventEnd, t.loadEventEnd];")
     print(f"page reload: DOMContentLoaded {timing[0] / 1000:.3f} s, load {timing[1] / 1000:.3f} s")
-    logs = [entry for entry in driver.get_log("browser") if entry["level"] == "SEVERE" and "/api/set - " not in entry["message"]]
+    # (and the failed cook's a 400 of /api/cook)
+    logs = [entry for entry in driver.get_log("browser") if entry["level"] == "SEVERE" and "/api/set - " not in entry["message"] and
+            "/api/cook - " not in entry["message"]]
     check(not logs, f"no errors in the browser console: {logs}")
 finally:
     if driver:

@@ -19,7 +19,7 @@ function levels(nodes) {
   return level;
 }
 
-export function drawNetwork(svg, graph, { selected, display, onSelect, onDisplay }) {
+export function drawNetwork(svg, graph, { selected, display, failed, onSelect, onDisplay }) {
   svg.replaceChildren();
   const level = levels(graph.nodes);
   const rows = [];
@@ -51,7 +51,7 @@ export function drawNetwork(svg, graph, { selected, display, onSelect, onDisplay
     const { x, y } = place.get(node.name);
     const group = document.createElementNS(svgNS, 'g');
     group.setAttribute('class', 'node' + (node.name === selected ? ' selected' : '') + (node.name === display ? ' display' : '') +
-                                (node.is_output ? ' output' : ''));
+                                (node.is_output ? ' output' : '') + (node.name === failed ? ' failed' : ''));
     group.dataset.node = node.name;
     group.setAttribute('transform', `translate(${x},${y})`);
     const rect = document.createElementNS(svgNS, 'rect');

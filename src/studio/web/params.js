@@ -81,11 +81,20 @@ function field(spec, value, commit) {
   return [text];
 }
 
-export function drawParams(container, title, node, nodeSpec, onEdit) {
+// `cookError` ({node, param, message} or null): the last cook's failure, shown at its parameter, or
+// at the head of the panel when no one parameter is to blame, while its node is the one drawn.
+export function drawParams(container, title, node, nodeSpec, onEdit, cookError = null) {
   container.replaceChildren();
   title.textContent = node ? `${node.name} (${node.type})` : 'parameters';
   if (!node || !nodeSpec) return;
   title.title = nodeSpec.doc;
+  const ownError = cookError && cookError.node === node.name ? cookError : null;
+  if (ownError && !nodeSpec.params.some((spec) => spec.name === ownError.param)) {
+    const head = document.createElement('div');
+    head.className = 'error cook-error';
+    head.textContent = ownError.message;
+    container.append(head);
+  }
   for (const spec of nodeSpec.params) {
     const value = spec.name in node.params ? node.params[spec.name] : spec.default;
     const row = document.createElement('div');
@@ -107,6 +116,11 @@ export function drawParams(container, title, node, nodeSpec, onEdit) {
       error.textContent = message || '';
       row.classList.toggle('has-error', !!message);
     };
+    if (ownError && ownError.param === spec.name) {
+      error.textContent = ownError.message;
+      error.classList.add('cook-error');
+      row.classList.add('has-error');
+    }
     row.append(label, ...field(spec, value, commit), error);
     container.append(row);
   }

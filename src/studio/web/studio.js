@@ -6,7 +6,7 @@ import { drawParams } from '/studio/params.js';
 import { Viewport } from '/studio/viewport.js';
 
 const state = { graph: null, catalogue: new Map(), selected: null, display: null, framed: false, cookTicket: 0,
-                undo: [], redo: [], bounds: new Map() };
+                undo: [], redo: [], bounds: new Map(), cookError: null };
 const status = document.getElementById('status');
 const scrubber = document.getElementById('scrubber');
 const scrubberValue = document.getElementById('scrubber-value');
@@ -28,12 +28,13 @@ function redraw() {
   drawNetwork(document.getElementById('network'), state.graph, {
     selected: state.selected,
     display: state.display,
+    failed: state.cookError && state.cookError.node,
     onSelect: (name) => { state.selected = name; redraw(); },
     onDisplay: (name) => { state.display = name; redraw(); recook(); },
   });
   const selected = node(state.selected);
   drawParams(document.getElementById('params'), document.getElementById('params-title'), selected,
-             selected && state.catalogue.get(selected.type), edit);
+             selected && state.catalogue.get(selected.type), edit, state.cookError);
 }
 
 function currentValue(name, param) {
@@ -146,10 +147,22 @@ async function recook(start = performance.now()) {
     answer = await api.cook(state.display, Number(frameField.value), !!(viewport && viewport.visible.points), unknown);
   } catch (error) {
     if (error.body && error.body.superseded) return;
-    if (ticket === state.cookTicket) setStatus(error.message, true);
+    if (ticket === state.cookTicket) {
+      setStatus(error.message, true);
+      // A node's cook failed: its error goes to the node and the parameter, as the CLI says it.
+      if (error.body && error.body.node) {
+        state.cookError = { node: error.body.node, param: error.body.param || '', message: error.message };
+        state.selected = error.body.node;
+        redraw();
+      }
+    }
     return;
   }
   if (ticket !== state.cookTicket) return;  // a newer edit's cook is on its way
+  if (state.cookError) {
+    state.cookError = null;
+    redraw();
+  }
   rememberBounds(answer.entries);
   if (answer.points || !viewport.visible.points) viewport.showPoints(answer.points || null);
   viewport.showMesh(answer.mesh || null);
