@@ -19,7 +19,6 @@
 #include <atomic>
 #include <cfloat>
 #include <cstdint>
-#include <memory>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -45,8 +44,8 @@ void append_face(Indices& to, const Indices& from, std::size_t f) {
   to.insert(to.end(), from.begin() + f * 3, from.begin() + f * 3 + 3);
 }
 
-// Vertices welded by exact position (-0 and +0 as one, as check_mesh compares them), unused ones
-// dropped.
+// Vertices welded by exact position (-0 and +0 as one, as check_mesh compares them). Vertices no
+// face uses may stay: compact() drops them.
 struct Welded {
   std::vector<float> xyz;  // three a vertex
   Indices indices;
@@ -55,20 +54,21 @@ struct Welded {
 };
 
 Welded weld(const io::Mesh& mesh) {
-  std::vector<float> xyz(mesh.positions.size() * 3);
-  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+  const std::size_t n = mesh.positions.size();
+  std::vector<float> xyz(n * 3);
+  for (std::size_t v = 0; v < n; ++v) {
     for (int k = 0; k < 3; ++k) xyz[v * 3 + k] = mesh.positions[v][k] + 0.0f;
   }
-  Indices indices(mesh.triangles.size() * 3);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) std::copy_n(mesh.triangles[f].begin(), 3, indices.begin() + f * 3);
-  std::vector<unsigned int> remap(mesh.positions.size());
-  const std::size_t unique = meshopt_generateVertexRemap(remap.data(), indices.data(), indices.size(), xyz.data(),
-                                                         mesh.positions.size(), 3 * sizeof(float));
+  // Each position hashed once, not once a corner.
+  std::vector<unsigned int> remap(n);
+  const std::size_t unique = meshopt_generateVertexRemap(remap.data(), nullptr, n, xyz.data(), n, 3 * sizeof(float));
   Welded w;
   w.xyz.resize(unique * 3);
-  meshopt_remapVertexBuffer(w.xyz.data(), xyz.data(), mesh.positions.size(), 3 * sizeof(float), remap.data());
-  w.indices.resize(indices.size());
-  meshopt_remapIndexBuffer(w.indices.data(), indices.data(), indices.size(), remap.data());
+  meshopt_remapVertexBuffer(w.xyz.data(), xyz.data(), n, 3 * sizeof(float), remap.data());
+  w.indices.resize(mesh.triangles.size() * 3);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    for (int k = 0; k < 3; ++k) w.indices[f * 3 + k] = remap[mesh.triangles[f][k]];
+  }
   return w;
 }
 
@@ -193,10 +193,9 @@ Indices pieces(const Indices& indices, std::size_t vertices) {
   return parent;
 }
 
-// The number of pieces and V - E + F, given every vertex's fan: with a chunk's border fixed, the
-// two say its topology.
-std::pair<std::size_t, long> topology(const Indices& indices, const std::vector<FanShape>& fans) {
-  const Indices piece = pieces(indices, fans.size());
+// The number of pieces and V - E + F, given every vertex's fan and piece: with a chunk's border
+// fixed, the two say its topology.
+std::pair<std::size_t, long> topology(const Indices& indices, const std::vector<FanShape>& fans, const Indices& piece) {
   std::size_t count = 0;
   long used = 0, ends = 0;
   for (std::uint32_t v = 0; v < fans.size(); ++v) {
@@ -214,20 +213,50 @@ struct Chunk {
   double ratio = 1;       // faces to keep per face, of those not kept as they are
   Indices keep_around;    // full-mesh vertices whose faces it keeps as they are
   Indices result;         // the decimated faces, in the full mesh's vertex numbers
+  std::vector<std::uint64_t> shared_edges;  // edges of the result between shared vertices, once a use
   std::size_t kept = 0;   // faces of the result kept as they are
+  // Before a top-up: the checked result, to go back to if the lower ratio tears (and the chunk
+  // is then topped up no more), rather than halve a chunk that was good.
+  struct Saved {
+    Indices result;
+    std::size_t kept = 0;
+    double ratio = 1;
+  };
+  std::vector<Saved> before_top_up;  // empty, or the one result
+  bool topped_out = false;
   bool checked = false;   // the result passed decimate_chunk's checks
   bool counted = false;   // in the progress
 };
 
 // Tries of a chunk, each keeping more faces around the spots the last one got wrong.
-constexpr int kChunkTries = 4;
+constexpr int kChunkTries = 8;
+
+// The vertices of every piece of `after` but the largest of those that one piece of `before` split
+// into (by vertex count, ties to the lower number): where a collapse pinched a piece off. Pieces
+// are numbered by their lowest vertex, as pieces() does; unused vertices are left out.
+Indices split_off(const Indices& before, const Indices& after, const std::vector<FanShape>& fans) {
+  const std::size_t n = fans.size();
+  Indices size(n, 0), largest(n, UINT32_MAX);
+  for (std::uint32_t v = 0; v < n; ++v) size[after[v]] += fans[v].fan != Fan::kUnused;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (fans[v].fan == Fan::kUnused) continue;
+    std::uint32_t& best = largest[before[v]];
+    const std::uint32_t p = after[v];
+    if (best == UINT32_MAX || size[p] > size[best] || (size[p] == size[best] && p < best)) best = p;
+  }
+  Indices off;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (fans[v].fan != Fan::kUnused && after[v] != largest[before[v]]) off.push_back(v);
+  }
+  return off;
+}
 
 // Decimates one chunk: meshoptimizer on its faces, its border (and the mesh's own boundary)
 // locked. Then checks it: every vertex's fan of the same kind as before (one cycle, or one chain
 // between the same two border edges), the same pieces and the same Euler characteristic. Pieces
-// that vanish come back as they were; faces around the chunk's complex vertices, and around the
-// vertices one try got wrong, are kept as they are on the next. `local_of` is scratch, one entry
-// per full-mesh vertex, all UINT32_MAX, and left so.
+// that vanish come back as they were; faces around the chunk's complex vertices, around the
+// vertices one try got wrong and around a piece that one pinched off are kept as they are on the
+// next. `local_of` is scratch, one entry per full-mesh vertex, all UINT32_MAX, and left so.
 void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
   Indices vertices, all;
   for (std::uint32_t f : chunk.faces) {
@@ -273,7 +302,7 @@ void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
     if (before[v].fan == Fan::kComplex) keep_around(v);
   }
   const Indices piece = pieces(all, n);
-  const auto shape = topology(all, before);
+  const auto shape = topology(all, before, piece);
 
   Indices out;
   std::vector<FanShape> after(n);
@@ -301,9 +330,13 @@ void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
       if (before[v].fan != Fan::kComplex && after[v].fan != Fan::kUnused && after[v] != before[v]) wrong.push_back(v);
     }
     if (wrong.empty()) {
-      // Somewhere no fan shows, a handle was cut or a piece split: the caller halves the chunk.
-      chunk.checked = topology(out, after) == shape;
-      break;
+      const Indices piece_after = pieces(out, n);
+      chunk.checked = topology(out, after, piece_after) == shape;
+      if (chunk.checked) break;
+      // Somewhere no fan shows, a handle was cut or a piece split. A split shows where; a cut
+      // handle does not, and the caller halves the chunk.
+      wrong = split_off(piece, piece_after, after);
+      if (wrong.empty()) break;
     }
     for (std::uint32_t v : wrong) keep_around(v);
   }
@@ -311,57 +344,82 @@ void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
   for (std::size_t c = 0; c < out.size(); ++c) chunk.result[c] = vertices[out[c]];
 }
 
-// Halves `faces` at the median of their centroids along the longest side of their bounds
-// (ties by face number, so the split is the same on every machine).
-std::pair<Indices, Indices> halve(const std::vector<float>& centroid, Indices faces) {
+// A face with its centroid (the sum of its corners), so that splits read memory in order.
+struct Placed {
+  float at[3];
+  std::uint32_t face;
+};
+
+// Reorders [first, last) in place so that its first half (n / 2) is below the median of the
+// centroids along the longest side of their bounds (ties by face number, so the split is the
+// same on every machine), the second half above.
+void cut(Placed* first, Placed* last) {
   float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
-  for (std::uint32_t f : faces) {
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], centroid[f * 3 + a]), hi[a] = std::max(hi[a], centroid[f * 3 + a]);
+  for (const Placed* p = first; p != last; ++p) {
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p->at[a]), hi[a] = std::max(hi[a], p->at[a]);
   }
   int axis = 0;
   for (int a = 1; a < 3; ++a) {
     if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
   }
-  const auto middle = faces.begin() + static_cast<std::ptrdiff_t>(faces.size() / 2);
-  std::nth_element(faces.begin(), middle, faces.end(), [&](std::uint32_t a, std::uint32_t b) {
-    const float ca = centroid[a * 3 + axis], cb = centroid[b * 3 + axis];
-    return ca < cb || (ca == cb && a < b);
+  std::nth_element(first, first + (last - first) / 2, last, [axis](const Placed& a, const Placed& b) {
+    return a.at[axis] < b.at[axis] || (a.at[axis] == b.at[axis] && a.face < b.face);
   });
-  return {Indices(faces.begin(), middle), Indices(middle, faces.end())};
 }
 
-// Sums of the three corners, three floats a face.
-std::vector<float> centroids(const Welded& w) {
-  std::vector<float> out(w.faces() * 3);
-  for (std::size_t f = 0; f < w.faces(); ++f) {
+Indices faces_of_range(const Placed* first, const Placed* last) {
+  Indices faces;
+  faces.reserve(static_cast<std::size_t>(last - first));
+  for (const Placed* p = first; p != last; ++p) faces.push_back(p->face);
+  return faces;
+}
+
+std::vector<Placed> placed(const Welded& w, const Indices& faces) {
+  std::vector<Placed> out(faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const std::uint32_t f = faces[i];
+    out[i].face = f;
     for (int a = 0; a < 3; ++a) {
-      out[f * 3 + a] = w.xyz[w.indices[f * 3] * 3 + a] + w.xyz[w.indices[f * 3 + 1] * 3 + a] + w.xyz[w.indices[f * 3 + 2] * 3 + a];
+      out[i].at[a] = w.xyz[w.indices[f * 3] * 3 + a] + w.xyz[w.indices[f * 3 + 1] * 3 + a] + w.xyz[w.indices[f * 3 + 2] * 3 + a];
     }
   }
   return out;
 }
 
-// Halves until every part has at most `chunk_faces` faces, both halves at once; parts come out in
-// the same order on any number of threads. The depth is the log of the face count.
-void split(const std::vector<float>& centroid, Indices faces, std::size_t chunk_faces, std::vector<Indices>& out) {
-  if (faces.size() <= chunk_faces) {
-    out.push_back(std::move(faces));
-    return;
-  }
-  auto [first, second] = halve(centroid, std::move(faces));
-  std::vector<Indices> later;
-  tbb::parallel_invoke([&] { split(centroid, std::move(first), chunk_faces, out); },
-                       [&] { split(centroid, std::move(second), chunk_faces, later); });
-  for (Indices& part : later) out.push_back(std::move(part));
+std::pair<Indices, Indices> halve(const Welded& w, const Indices& faces) {
+  std::vector<Placed> p = placed(w, faces);
+  Placed* middle = p.data() + p.size() / 2;
+  cut(p.data(), p.data() + p.size());
+  return {faces_of_range(p.data(), middle), faces_of_range(middle, p.data() + p.size())};
 }
 
-std::vector<Chunk> make_chunks(const std::vector<float>& centroid, std::size_t chunk_faces) {
-  Indices all(centroid.size() / 3);
+// Cuts until every part has at most `chunk_faces` faces, both halves at once. The depth is the
+// log of the face count.
+void split(Placed* first, Placed* last, std::size_t chunk_faces) {
+  if (static_cast<std::size_t>(last - first) <= chunk_faces) return;
+  cut(first, last);
+  Placed* middle = first + (last - first) / 2;
+  tbb::parallel_invoke([&] { split(first, middle, chunk_faces); }, [&] { split(middle, last, chunk_faces); });
+}
+
+// The parts split() left, in order: they depend on the sizes alone, not on the threads.
+void collect(const Placed* first, const Placed* last, std::size_t chunk_faces, std::vector<Chunk>& out) {
+  if (static_cast<std::size_t>(last - first) <= chunk_faces) {
+    out.emplace_back().faces = faces_of_range(first, last);
+    return;
+  }
+  const Placed* middle = first + (last - first) / 2;
+  collect(first, middle, chunk_faces, out);
+  collect(middle, last, chunk_faces, out);
+}
+
+std::vector<Chunk> make_chunks(const Welded& w, std::size_t chunk_faces) {
+  Indices all(w.faces());
   std::iota(all.begin(), all.end(), 0u);
-  std::vector<Indices> parts;
-  split(centroid, std::move(all), chunk_faces, parts);
-  std::vector<Chunk> chunks(parts.size());
-  for (std::size_t i = 0; i < parts.size(); ++i) chunks[i].faces = std::move(parts[i]);
+  std::vector<Placed> p = placed(w, all);
+  split(p.data(), p.data() + p.size(), chunk_faces);
+  std::vector<Chunk> chunks;
+  collect(p.data(), p.data() + p.size(), chunk_faces, chunks);
   return chunks;
 }
 
@@ -383,17 +441,16 @@ io::Mesh compact(const Welded& w, const Indices& indices) {
 
 // Edges between vertices of several chunks that the chunks' results together give more than two
 // faces (and the full mesh did not): each chunk kept its own fans, but two of them made the same
-// new edge. Vertices on chunk borders and the full mesh's edges between them are found once.
+// new edge. Only edges between shared vertices can, and only those are counted.
 class SharedEdges {
  public:
-  SharedEdges(const Welded& w, const std::vector<Chunk>& chunks) : shared_(w.vertices(), 0) {
-    Indices home(w.vertices(), UINT32_MAX);
+  SharedEdges(const Welded& w, const std::vector<Chunk>& chunks) : w_(w), shared_(w.vertices(), 0), home_(w.vertices(), UINT32_MAX) {
     for (std::uint32_t i = 0; i < chunks.size(); ++i) {
       for (std::uint32_t f : chunks[i].faces) {
         for (int k = 0; k < 3; ++k) {
           const std::uint32_t v = w.indices[f * 3 + k];
-          if (home[v] == UINT32_MAX) home[v] = i;
-          shared_[v] = shared_[v] || home[v] != i;
+          if (home_[v] == UINT32_MAX) home_[v] = i;
+          shared_[v] = shared_[v] || home_[v] != i;
         }
       }
     }
@@ -401,32 +458,68 @@ class SharedEdges {
     std::sort(full_uses_.begin(), full_uses_.end());
   }
 
+  // Chunk `whole` was halved into itself and `other`: the vertices of both become shared, and the
+  // full mesh's edges between them are added. No other chunk has a face on a vertex that was not
+  // shared before.
+  void halved(const std::vector<Chunk>& chunks, std::uint32_t whole, std::uint32_t other) {
+    std::vector<std::uint32_t> fresh;
+    for (std::uint32_t f : chunks[other].faces) {
+      for (int k = 0; k < 3; ++k) home_[w_.indices[f * 3 + k]] = other;
+    }
+    for (std::uint32_t f : chunks[whole].faces) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = w_.indices[f * 3 + k];
+        if (home_[v] == other && !shared_[v]) shared_[v] = 1, fresh.push_back(v);
+      }
+    }
+    if (fresh.empty()) return;
+    std::sort(fresh.begin(), fresh.end());
+    std::vector<std::uint64_t> added;
+    for (const std::uint32_t i : {whole, other}) {
+      for (std::uint32_t f : chunks[i].faces) {
+        each_edge(w_.indices, f * 3, [&](std::uint64_t e) {
+          const auto a = static_cast<std::uint32_t>(e >> 32), b = static_cast<std::uint32_t>(e);
+          if (std::binary_search(fresh.begin(), fresh.end(), a) || std::binary_search(fresh.begin(), fresh.end(), b)) added.push_back(e);
+        });
+      }
+    }
+    std::sort(added.begin(), added.end());
+    const std::size_t middle = full_uses_.size();
+    full_uses_.insert(full_uses_.end(), added.begin(), added.end());
+    std::inplace_merge(full_uses_.begin(), full_uses_.begin() + static_cast<std::ptrdiff_t>(middle), full_uses_.end());
+  }
+
+  // The edges of `result` (three indices a face) between shared vertices, once for each use.
+  std::vector<std::uint64_t> uses(const Indices& result) const {
+    std::vector<std::uint64_t> out;
+    for (std::size_t c = 0; c < result.size(); c += 3) each_edge(result, c, [&](std::uint64_t e) { out.push_back(e); });
+    return out;
+  }
+
   // Adds the ends of each such edge to the chunks involved (keep_around) and returns those chunks.
-  // Halving a chunk later only puts more vertices on borders, never fewer, so vertices shared at
-  // the start are the ones to watch: a halved chunk's halves keep their own border locked.
+  // Reads each chunk's shared_edges, which must be uses() of its result.
   Indices conflicts(std::vector<Chunk>& chunks) const {
     struct Use {
       std::uint64_t edge;
       std::uint32_t chunk;
       bool operator<(const Use& o) const { return edge < o.edge || (edge == o.edge && chunk < o.chunk); }
     };
-    std::vector<Use> uses;
+    std::vector<Use> all;
     for (std::uint32_t i = 0; i < chunks.size(); ++i) {
-      for (std::size_t c = 0; c < chunks[i].result.size(); c += 3) {
-        each_edge(chunks[i].result, c, [&](std::uint64_t e) { uses.push_back({e, i}); });
-      }
+      for (std::uint64_t e : chunks[i].shared_edges) all.push_back({e, i});
     }
-    std::sort(uses.begin(), uses.end());
+    std::sort(all.begin(), all.end());
     Indices redo;
-    for (std::size_t i = 0, j = 0; i < uses.size(); i = j) {
-      while (j < uses.size() && uses[j].edge == uses[i].edge) ++j;
-      const auto [lo, hi] = std::equal_range(full_uses_.begin(), full_uses_.end(), uses[i].edge);
-      if (j - i <= 2 || hi - lo > 2) continue;
+    for (std::size_t i = 0, j = 0; i < all.size(); i = j) {
+      while (j < all.size() && all[j].edge == all[i].edge) ++j;
+      if (j - i <= 2) continue;
+      const auto [lo, hi] = std::equal_range(full_uses_.begin(), full_uses_.end(), all[i].edge);
+      if (hi - lo > 2) continue;
       for (std::size_t u = i; u < j; ++u) {
-        Chunk& chunk = chunks[uses[u].chunk];
-        chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge >> 32));
-        chunk.keep_around.push_back(static_cast<std::uint32_t>(uses[i].edge));
-        redo.push_back(uses[u].chunk);
+        Chunk& chunk = chunks[all[u].chunk];
+        chunk.keep_around.push_back(static_cast<std::uint32_t>(all[i].edge >> 32));
+        chunk.keep_around.push_back(static_cast<std::uint32_t>(all[i].edge));
+        redo.push_back(all[u].chunk);
       }
     }
     sort_unique(redo);
@@ -442,12 +535,14 @@ class SharedEdges {
     }
   }
 
+  const Welded& w_;
   std::vector<char> shared_;
+  Indices home_;  // a chunk with a face on the vertex
   std::vector<std::uint64_t> full_uses_;
 };
 
 // Lowers the ratios of the chunks with the most decimated faces so that together they give up
-// `excess` faces (a quarter of a chunk's at most), and returns them to be redone.
+// `excess` faces (a quarter of a chunk's decimated faces at most), and returns them to be redone.
 Indices top_up(std::vector<Chunk>& chunks, std::size_t excess) {
   Indices order(chunks.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -457,8 +552,10 @@ Indices top_up(std::vector<Chunk>& chunks, std::size_t excess) {
   });
   Indices redo;
   for (std::uint32_t i : order) {
+    if (chunks[i].topped_out) continue;
     const std::size_t cut = std::min(excess, decimated(i) / 4);
     if (cut == 0) break;
+    chunks[i].before_top_up.assign(1, {chunks[i].result, chunks[i].kept, chunks[i].ratio});
     chunks[i].ratio *= static_cast<double>(decimated(i) - cut) / static_cast<double>(decimated(i));
     excess -= cut;
     redo.push_back(i);
@@ -473,8 +570,9 @@ std::size_t faces_of(const std::vector<Chunk>& chunks) {
   return faces;
 }
 
-// Top-up rounds when faces kept as they are leave the chunks over the budget.
-constexpr int kTopUps = 4;
+// Top-up rounds when faces kept as they are leave the chunks over the budget; each asks for a
+// quarter more than the excess, as some chunks tear at the lower ratio and keep what they had.
+constexpr int kTopUps = 8;
 
 // Faces a chunk starts with. Its border is locked, and a border of b vertices around F faces
 // (b ~ 4 sqrt(F / 2)) must stay a small share of the F / 2 * ratio vertices it keeps, or the
@@ -495,11 +593,10 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
     return copy;
   }
   const Welded full = weld(mesh);
-  const std::vector<float> centroid = centroids(full);
   const double ratio = static_cast<double>(max_faces) / static_cast<double>(full.faces());
-  std::vector<Chunk> chunks = make_chunks(centroid, chunk_faces_for(ratio));
+  std::vector<Chunk> chunks = make_chunks(full, chunk_faces_for(ratio));
   for (Chunk& chunk : chunks) chunk.ratio = ratio;
-  auto shared = std::make_unique<SharedEdges>(full, chunks);
+  SharedEdges shared(full, chunks);
 
   Progress progress("decimate", full.faces());
   std::atomic<std::uint64_t> done{0};
@@ -510,6 +607,7 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
     tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t i) {
       Chunk& chunk = chunks[todo[i]];
       decimate_chunk(full, chunk, scratch.local());
+      chunk.shared_edges = shared.uses(chunk.result);
       const bool count = chunk.checked && !chunk.counted;
       chunk.counted = chunk.counted || count;
       progress.update(done += count ? chunk.faces.size() : 0);
@@ -518,26 +616,39 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
     // kSmallestChunk faces; a chunk that small keeps its faces as they are.
     Indices next;
     for (std::uint32_t i : todo) {
+      Chunk& chunk = chunks[i];
+      if (!chunk.checked && !chunk.before_top_up.empty()) {
+        Chunk::Saved& saved = chunk.before_top_up.front();
+        chunk.result = std::move(saved.result);
+        chunk.kept = saved.kept;
+        chunk.ratio = saved.ratio;
+        chunk.shared_edges = shared.uses(chunk.result);
+        chunk.checked = chunk.topped_out = true;
+      }
+      chunk.before_top_up.clear();
+    }
+    for (std::uint32_t i : todo) {
       if (chunks[i].checked) continue;
       if (chunks[i].faces.size() < 2 * kSmallestChunk) {
         chunks[i].result.clear();
         for (std::uint32_t f : chunks[i].faces) append_face(chunks[i].result, full.indices, f);
         chunks[i].kept = chunks[i].faces.size();
         chunks[i].checked = true;
+        chunks[i].shared_edges = shared.uses(chunks[i].result);
         continue;
       }
-      auto [first, second] = halve(centroid, std::move(chunks[i].faces));
+      auto [first, second] = halve(full, chunks[i].faces);
       chunks[i].faces = std::move(first);
       Chunk other = chunks[i];
       other.faces = std::move(second);
       chunks.push_back(std::move(other));
+      shared.halved(chunks, i, static_cast<std::uint32_t>(chunks.size() - 1));
       next.push_back(i);
       next.push_back(static_cast<std::uint32_t>(chunks.size() - 1));
     }
-    if (!next.empty()) shared = std::make_unique<SharedEdges>(full, chunks);  // halves have new borders
-    if (next.empty()) next = shared->conflicts(chunks);
+    if (next.empty()) next = shared.conflicts(chunks);
     const std::size_t faces = faces_of(chunks);
-    if (next.empty() && faces > max_faces && top_ups++ < kTopUps) next = top_up(chunks, faces - max_faces);
+    if (next.empty() && faces > max_faces && top_ups++ < kTopUps) next = top_up(chunks, (faces - max_faces) * 5 / 4);
     todo = std::move(next);
   }
   Indices result;

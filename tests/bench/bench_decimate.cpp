@@ -2,6 +2,7 @@
 // Lindstrom-Turk edge collapse (meshing::decimate_edge_collapse, the reference), on the default
 // scene's tree (scenes/default.json, node `mesh`: about 0.9M faces) to its render budget, 400000.
 // The mesh comes from the scatree binary, through a cache folder beside this benchmark.
+// Also rop_povray's preview budget, 150000, from the 400000-face mesh render_mesh gives it.
 //   bench_decimate       timings (Google Benchmark), then a table of medians, faces and the two-way
 //                        largest distance of each result to the full mesh
 #include <benchmark/benchmark.h>
@@ -28,6 +29,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kBudget = 400000;  // rop_povray's max_faces, the default scene's decimate_faces
+constexpr std::size_t kPreviewBudget = 150000;  // rop_povray's preview_max_faces
 constexpr double kVoxel = 0.008;         // the default scene's tubes.voxel_size
 
 // Cooks the default scene's `mesh` node (convert_vdb, no decimation) into a PLY file, through a
@@ -62,6 +64,18 @@ std::map<std::string, io::Mesh> g_results;  // the last result of each benchmark
 void BM_DecimateMeshoptimizer(benchmark::State& state) {
   const io::Mesh& full = default_tree();
   for (auto _ : state) g_results["meshoptimizer"] = meshing::decimate(full, kBudget);
+}
+
+// What rop_povray decimates at quality preview: render_mesh's output, the full mesh decimated to
+// kBudget (normals and UVs, which it recomputes, do not change what decimate() welds).
+const io::Mesh& render_mesh() {
+  static const io::Mesh mesh = meshing::decimate(default_tree(), kBudget);
+  return mesh;
+}
+
+void BM_DecimateMeshoptimizerPreview(benchmark::State& state) {
+  const io::Mesh& input = render_mesh();
+  for (auto _ : state) g_results["meshoptimizer preview"] = meshing::decimate(input, kPreviewBudget);
 }
 
 void BM_DecimateCgalEdgeCollapse(benchmark::State& state) {
@@ -107,27 +121,40 @@ double max_distance(const Surface& from, const Surface& to) {
 
 }  // namespace
 
-BENCHMARK(BM_DecimateMeshoptimizer)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+// CPU is that of every thread: the machine is shared, and the wall time depends on its load.
+BENCHMARK(BM_DecimateMeshoptimizer)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->Iterations(1);
+BENCHMARK(BM_DecimateMeshoptimizerPreview)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->Iterations(1);
 BENCHMARK(BM_DecimateCgalEdgeCollapse)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  if (g_results.size() < 2) return 0;  // a filter left one out: no comparison to print
+  // A filter that left one of the two out: no comparison to print.
+  if (!g_results.count("meshoptimizer") || !g_results.count("CGAL edge collapse")) return 0;
   const io::Mesh& full = default_tree();
   const Surface full_surface = surface_of(full);
   const double fast = reporter.seconds["BM_DecimateMeshoptimizer"], slow = reporter.seconds["BM_DecimateCgalEdgeCollapse"];
   std::printf("\ndecimation of the default tree to %zu faces (voxel %.3f; distances in voxels, sampled every quarter voxel)\n",
               kBudget, kVoxel);
-  std::printf("%-20s %10s %10s %10s %10s %14s %14s %10s\n", "method", "median_s", "speed-up", "faces_in", "faces_out",
+  std::printf("%-22s %10s %10s %10s %10s %14s %14s %10s\n", "method", "median_s", "speed-up", "faces_in", "faces_out",
               "full->decim", "decim->full", "two_way");
-  for (const auto& [name, seconds] : std::vector<std::pair<std::string, double>>{{"CGAL edge collapse", slow}, {"meshoptimizer", fast}}) {
+  // speed_up 0 leaves the column blank: the preview has no CGAL run to compare with.
+  auto row = [&](const std::string& name, double seconds, double speed_up, std::size_t faces_in) {
     const io::Mesh& result = g_results[name];
     const Surface surface = surface_of(result);
     const double there = max_distance(full_surface, surface), back = max_distance(surface, full_surface);
-    std::printf("%-20s %10.3f %9.1fx %10zu %10zu %14.3f %14.3f %10.3f\n", name.c_str(), seconds, slow / seconds,
-                full.triangles.size(), result.triangles.size(), there, back, std::max(there, back));
+    std::printf("%-22s %10.3f ", name.c_str(), seconds);
+    if (speed_up > 0) std::printf("%9.1fx", speed_up);
+    else std::printf("%10s", "");
+    std::printf(" %10zu %10zu %14.3f %14.3f %10.3f\n", faces_in, result.triangles.size(), there, back, std::max(there, back));
+  };
+  row("CGAL edge collapse", slow, 1.0, full.triangles.size());
+  row("meshoptimizer", fast, slow / fast, full.triangles.size());
+  if (g_results.count("meshoptimizer preview")) {
+    std::printf("then render_mesh's %zu faces to the preview budget, %zu (distances to the full mesh)\n",
+                render_mesh().triangles.size(), kPreviewBudget);
+    row("meshoptimizer preview", reporter.seconds["BM_DecimateMeshoptimizerPreview"], 0, render_mesh().triangles.size());
   }
   return 0;
 }

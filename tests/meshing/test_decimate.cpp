@@ -12,6 +12,8 @@
 #include <cmath>
 #include <functional>
 
+#include <tbb/global_control.h>
+
 #include "core/random.h"
 #include "meshing/cleanup.h"
 #include "meshing/decimate.h"
@@ -132,6 +134,27 @@ TEST(Decimate, TreeMeetsTheBudgetAndStaysOneClosedManifoldPiece) {
     EXPECT_GT(fewer.triangles.size(), budget * 9 / 10);
     expect_one_closed_piece(fewer, 0);
     EXPECT_TRUE(fewer.normals.empty() && fewer.uvs.empty() && fewer.colors.empty());
+  }
+}
+
+// The chunks run in parallel, and their order, retries and top-ups must not depend on it.
+TEST(Decimate, TheSameFacesAtOneAndTwoThreads) {
+  const io::Mesh& full = tree_mesh();
+  for (double fraction : {0.45, 0.1}) {
+    SCOPED_TRACE("budget " + std::to_string(fraction));
+    const auto budget = static_cast<std::size_t>(full.triangles.size() * fraction);
+    io::Mesh one, two;
+    {
+      tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 1);
+      one = meshing::decimate(full, budget);
+    }
+    {
+      tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+      two = meshing::decimate(full, budget);
+    }
+    ASSERT_GT(one.triangles.size(), budget / 2);
+    EXPECT_TRUE(one.triangles == two.triangles);
+    EXPECT_TRUE(one.positions == two.positions);
   }
 }
 
