@@ -80,9 +80,8 @@ NodeSpec declare_rop_povray() {
                                                  "parses about a million mesh2 triangles in 5 s per frame); 0 for none")
                  .at_least(0).at_most(1000000000))
       .param(param::integer("preview_max_faces", 150000, "the bark's face budget at quality preview (and max_faces if that is "
-                                                         "lower, and half a face per pixel of the frame if that is lower): a "
-                                                         "preview frame spends much of its time parsing the bark; 0 for "
-                                                         "max_faces alone")
+                                                         "lower): a preview frame spends much of its time parsing the bark; "
+                                                         "0 for max_faces alone")
                  .at_least(0).at_most(1000000000))
       .param(param::choice("ground", "lowest", {"lowest", "origin", "none"},
                            "the shadow-catching ground disc: under the lowest point of the bark, at y = 0, or none"))
@@ -118,15 +117,9 @@ NodeSpec declare_rop_povray() {
       else leaves.mesh = &c.input_as<MeshData>(1).mesh();
     }
     auto budget = static_cast<std::size_t>(c.integer("max_faces"));
-    if (c.text("quality") == "preview") {
-      // A preview parses the bark in every frame: at most half a face per pixel of the frame
-      // (480x270: 64,800), which still puts several faces under each pixel the bark covers.
-      const auto resolution = c.vec2("resolution");
-      std::size_t preview_budget = static_cast<std::size_t>(c.integer("preview_max_faces"));
-      if (preview_budget > 0) {
-        preview_budget = std::min(preview_budget, static_cast<std::size_t>(resolution[0] * resolution[1] / 2));
-      }
-      if (preview_budget > 0 && (budget == 0 || preview_budget < budget)) budget = preview_budget;
+    if (const auto preview_budget = static_cast<std::size_t>(c.integer("preview_max_faces"));
+        c.text("quality") == "preview" && preview_budget > 0 && (budget == 0 || preview_budget < budget)) {
+      budget = preview_budget;
     }
     const fs::path exr = c.path("path");
     const fs::path folder = exr.parent_path();

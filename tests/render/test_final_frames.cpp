@@ -387,8 +387,7 @@ TEST_F(Framing, RangeFramesTheWholeShotAlikeAndAFarmTaskAgrees) {
   EXPECT_NEAR((alone.look_at - cameras[0].look_at).length(), 0.0, 1e-6);
 }
 
-// A preview frame parses a bark decimated to preview_max_faces, and to half a face per pixel of a
-// small frame; a final frame keeps max_faces'.
+// A preview frame parses a bark decimated to preview_max_faces; a final frame keeps max_faces'.
 TEST_F(FinalFrames, APreviewFrameParsesABarkWithinItsOwnFaceBudget) {
   auto faces_in_include = [&]() -> long {
     for (const auto& entry : fs::directory_iterator(dir_ / "out")) {
@@ -411,19 +410,9 @@ TEST_F(FinalFrames, APreviewFrameParsesABarkWithinItsOwnFaceBudget) {
   EXPECT_EQ(faces_in_include(), full);
   fs::remove_all(dir_ / "out");
   const long budget = full / 2;
-  // 300x200 allows half a face per pixel, 30,000: more than the budget.
-  ASSERT_LE(budget, 30000);
-  tree_graph(R"("resolution": [300, 200], "keep_scene": true, "quality": "preview", "preview_max_faces": )" + std::to_string(budget));
+  tree_graph(R"("resolution": [32, 24], "keep_scene": true, "quality": "preview", "preview_max_faces": )" + std::to_string(budget));
   run({"--frame", "1"});
   const long preview_faces = faces_in_include();
   EXPECT_GT(preview_faces, budget / 2);
   EXPECT_LE(preview_faces, budget);
-  // A smaller frame parses a smaller bark: at most half a face per pixel, as far as decimation
-  // goes without tearing the surface.
-  fs::remove_all(dir_ / "out");
-  tree_graph(R"("resolution": [100, 60], "keep_scene": true, "quality": "preview", "preview_max_faces": )" + std::to_string(budget));
-  run({"--frame", "1"});
-  const long small_faces = faces_in_include();
-  EXPECT_LT(small_faces, preview_faces * 3 / 4);
-  EXPECT_GT(small_faces, 0);
 }
