@@ -2,7 +2,8 @@
 WebGL by SwiftShader), on the default scene at DETAIL 0.3:
 - the attraction points layer: as many points as the scatter made, as many killed as the growth
   reports, and the pixels change when it is shown and when it is coloured by killed and alive;
-- the skeleton coloured by radius, and the leaf spots (as many as the skeleton carries);
+- the skeleton coloured by radius, and drawn as tubes of its radii; the leaf spots (as many as
+  the skeleton carries);
 - the crown's gizmo dragged with the mouse: the file_mesh's translate changes on the server and
   the tree re-grows;
 - the mesh of the displayed convert_vdb node (as many triangles as its report gives);
@@ -87,6 +88,20 @@ try:
     driver.execute_script("const s = document.getElementById('skeleton-colour'); s.value = 'radius'; s.dispatchEvent(new Event('change'));")
     _, radius_hash, _, _ = driver.execute_script(CANVAS_PIXELS)
     check(radius_hash != base_hash, "the skeleton coloured by radius changes the pixels")
+    # Its radii as tubes: 12 triangles a segment, more pixels than one-pixel lines; lines again
+    # cover what they did.
+    lit_lines = driver.execute_script(CANVAS_PIXELS)[0]
+    driver.find_element(By.ID, "skeleton-tubes").click()
+    tubes = driver.execute_script(COUNTS)
+    lit_tubes, tubes_hash, _, _ = driver.execute_script(CANVAS_PIXELS)
+    check(tubes["tube_triangles"] == 12 * tubes["segments"] and tubes["segments"] > 1000,
+          f"the radii as tubes: {tubes['tube_triangles']} triangles for {tubes['segments']} segments")
+    check(lit_tubes > lit_lines and tubes_hash != radius_hash, f"tubes cover more of the canvas than lines ({lit_lines} -> {lit_tubes} lit)")
+    driver.find_element(By.ID, "skeleton-tubes").click()
+    lit_back, back_hash, _, _ = driver.execute_script(CANVAS_PIXELS)
+    # (not bit for bit: the layers are added to the scene again, in another order)
+    check(abs(lit_back - lit_lines) <= lit_lines // 100 and back_hash != tubes_hash and driver.execute_script(COUNTS)["tube_triangles"] == 0,
+          f"lines again cover what they did: {lit_back} lit against {lit_lines}")
     leaves = len(answer["skeleton"]["leaves"]["scale"])
     check(counts["leaves"] == leaves and leaves > 0, f"the leaf spots layer: {counts['leaves']} of {leaves}")
     driver.find_element(By.CSS_SELECTOR, '#layers input[data-layer="leaves"]').click()

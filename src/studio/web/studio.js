@@ -191,6 +191,7 @@ for (const box of document.querySelectorAll('#layers input[data-layer]')) {
   });
 }
 document.getElementById('skeleton-colour').addEventListener('change', (e) => viewport && viewport.colourSkeleton(e.target.value));
+document.getElementById('skeleton-tubes').addEventListener('change', (e) => viewport && viewport.setSkeletonTubes(e.target.checked));
 document.getElementById('point-colour').addEventListener('change', (e) => viewport && viewport.colourPoints(e.target.value));
 
 // Renders the graph's first node of `type` at the current parameters, and shows the image.

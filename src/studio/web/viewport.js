@@ -1,5 +1,6 @@
 // The viewport, in Y-up world units, with orbit, pan and zoom. Its layers:
-// - the skeleton as line segments coloured by depth, by tree or by radius. Segments are ordered by
+// - the skeleton as line segments, or as tubes of its radii (six-sided, each segment from its
+//   parent's radius to its own), coloured by depth, by tree or by radius. Segments are ordered by
 //   the iteration that grew them, so the growth scrubber only changes how many are drawn;
 // - the attraction points, coloured by cloud or by killed (grey) and alive (bright);
 // - the leaf spots, as green points sized by their scale;
@@ -40,11 +41,12 @@ export class Viewport {
     this.scene.add(this.layers.gizmos);
     this.visible = { skeleton: true, points: false, leaves: true, mesh: true, gizmos: false };
     this.skeletonColour = 'depth';
+    this.skeletonTubes = false;
     this.pointColour = 'cloud';
     this.skeleton = null;
     this.points = null;
     this.bornSorted = [];
-    this.counts = { segments: 0, points: 0, killed: 0, leaves: 0, triangles: 0, gizmos: 0 };
+    this.counts = { segments: 0, points: 0, killed: 0, leaves: 0, triangles: 0, gizmos: 0, tube_triangles: 0 };
     this.installDrag();
     new ResizeObserver(() => this.resize()).observe(element);
     this.resize();
@@ -88,6 +90,23 @@ export class Viewport {
     for (let i = 0; i < parent.length; ++i) if (parent[i] >= 0) order.push(i);
     order.sort((a, b) => born[a] - born[b]);
     this.order = order;
+    const geometry = this.skeletonTubes ? this.tubeGeometry(order) : this.lineGeometry(order);
+    const material = this.skeletonTubes ? new THREE.MeshLambertMaterial({ vertexColors: THREE.VertexColors })
+                                         : new THREE.LineBasicMaterial({ vertexColors: THREE.VertexColors });
+    this.replace('skeleton', this.skeletonTubes ? new THREE.Mesh(geometry, material) : new THREE.LineSegments(geometry, material));
+    this.counts.tube_triangles = this.skeletonTubes ? geometry.index.count / 3 : 0;
+    this.colourSkeleton(this.skeletonColour);
+    this.bornSorted = order.map((i) => born[i]);
+    this.counts.segments = order.length;
+    this.showLeaves(skeleton.leaves);
+    if (frameCamera) this.frame(geometry);
+    this.render();
+    return this.bornSorted.length ? this.bornSorted[this.bornSorted.length - 1] : 0;
+  }
+
+  // Two vertices a segment, parent then child.
+  lineGeometry(order) {
+    const { positions, parent } = this.skeleton;
     const xyz = new Float32Array(order.length * 6);
     order.forEach((child, k) => {
       const p = parent[child];
@@ -99,14 +118,55 @@ export class Viewport {
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
     geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(order.length * 6), 3));
-    this.replace('skeleton', new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ vertexColors: THREE.VertexColors })));
-    this.colourSkeleton(this.skeletonColour);
-    this.bornSorted = order.map((i) => born[i]);
-    this.counts.segments = order.length;
-    this.showLeaves(skeleton.leaves);
-    if (frameCamera) this.frame(geometry);
-    this.render();
-    return this.bornSorted.length ? this.bornSorted[this.bornSorted.length - 1] : 0;
+    return geometry;
+  }
+
+  // kTubeSides vertices round each end of a segment (the parent's radius, then the child's), and
+  // 2 * kTubeSides triangles between them; the joints overlap, as the level set's spheres do.
+  tubeGeometry(order) {
+    const { positions, parent, radius } = this.skeleton;
+    const sides = Viewport.kTubeSides, perSegment = 2 * sides;
+    const xyz = new Float32Array(order.length * perSegment * 3), normal = new Float32Array(order.length * perSegment * 3);
+    const index = new Uint32Array(order.length * sides * 6);
+    const a = new THREE.Vector3(), b = new THREE.Vector3(), d = new THREE.Vector3(), u = new THREE.Vector3(), w = new THREE.Vector3();
+    const n = new THREE.Vector3();
+    order.forEach((child, k) => {
+      const p = parent[child];
+      a.fromArray(positions, 3 * p);
+      b.fromArray(positions, 3 * child);
+      d.subVectors(b, a);
+      if (d.lengthSq() === 0) d.set(0, 1, 0);
+      d.normalize();
+      u.set(Math.abs(d.y) < 0.9 ? 0 : 1, Math.abs(d.y) < 0.9 ? 1 : 0, 0).cross(d).normalize();
+      w.crossVectors(d, u);
+      for (let end = 0; end < 2; ++end) {
+        const centre = end ? b : a, r = radius[end ? child : p];
+        for (let i = 0; i < sides; ++i) {
+          const angle = (2 * Math.PI * i) / sides;
+          n.copy(u).multiplyScalar(Math.cos(angle)).addScaledVector(w, Math.sin(angle));
+          const at = 3 * (k * perSegment + end * sides + i);
+          normal.set([n.x, n.y, n.z], at);
+          xyz.set([centre.x + r * n.x, centre.y + r * n.y, centre.z + r * n.z], at);
+        }
+      }
+      for (let i = 0; i < sides; ++i) {
+        const j = (i + 1) % sides, base = k * perSegment;
+        index.set([base + i, base + j, base + sides + i, base + j, base + sides + j, base + sides + i], 6 * (k * sides + i));
+      }
+    });
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
+    geometry.setAttribute('normal', new THREE.BufferAttribute(normal, 3));
+    geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(order.length * perSegment * 3), 3));
+    geometry.setIndex(new THREE.BufferAttribute(index, 1));
+    geometry.computeBoundingSphere();
+    return geometry;
+  }
+
+  // Lines or tubes: draws the skeleton again the other way.
+  setSkeletonTubes(on) {
+    this.skeletonTubes = on;
+    if (this.skeleton) this.showSkeleton(this.skeleton, false);
   }
 
   // mode: depth, tree or radius (a thick branch bright, a twig dark).
@@ -129,7 +189,8 @@ export class Viewport {
       } else {
         colour.setHSL(0.08 + 0.25 * (depth[child] / maxDepth), 0.7, 0.35 + 0.3 * (depth[child] / maxDepth));
       }
-      for (let end = 0; end < 2; ++end) rgb.set([colour.r, colour.g, colour.b], 6 * k + 3 * end);
+      const perSegment = this.skeletonTubes ? 2 * Viewport.kTubeSides : 2;
+      for (let v = 0; v < perSegment; ++v) rgb.set([colour.r, colour.g, colour.b], 3 * (perSegment * k + v));
     });
     lines.geometry.attributes.color.needsUpdate = true;
     this.render();
@@ -304,8 +365,10 @@ export class Viewport {
       const mid = (lo + hi) >> 1;
       if (this.bornSorted[mid] <= iteration) lo = mid + 1; else hi = mid;
     }
-    this.layers.skeleton.geometry.setDrawRange(0, 2 * lo);
+    this.layers.skeleton.geometry.setDrawRange(0, this.skeletonTubes ? 6 * Viewport.kTubeSides * lo : 2 * lo);
     this.render();
     return lo;
   }
 }
+
+Viewport.kTubeSides = 6;
