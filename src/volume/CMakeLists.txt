@@ -12,3 +12,6 @@ add_library(scatree_volume STATIC
   winding_vote.cpp
 )
 target_link_libraries(scatree_volume PUBLIC scatree_core scatree_io PRIVATE OpenVDB::openvdb TBB::tbb embree)
+# The winding number's loops over a batch of points vectorize only when sqrt need not set errno
+# and comparisons may be evaluated unconditionally; neither changes a value.
+set_source_files_properties(winding.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

@@ -1,13 +1,16 @@
 // Attraction-volume workloads (issue 3): a 200k-triangle noisy torus knot to a level set about
 // 256 voxels across, then 1M points scattered in it; and the knot as an open scan, with four large
-// holes for the winding number to settle (issue 17.5). Run through tools/bench.
+// holes for the winding number to settle (issue 17.5), with the settling alone. Run through
+// tools/bench.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "meshing/soup_repair.h"
 #include "sampling/scatter.h"
 #include "volume/mesh_to_volume.h"
+#include "volume/winding.h"
 
 using namespace scatree;
 
@@ -97,6 +100,33 @@ void BM_Voxelize200kTrianglesWithHoles(benchmark::State& state) {
   state.counters["ambiguous_voxels"] = static_cast<double>(report.ambiguous_voxels);
 }
 
+// The winding number's share of the above: settling the holed knot's disputed voxels, from votes
+// taken once.
+void BM_VoxelizeSettleDisputes(benchmark::State& state) {
+  const volume::MeshToVolumeSettings s = settings();
+  const io::Mesh& mesh = holed_knot();
+  Vec3d lo(mesh.positions.front()), hi(lo);
+  for (const Vec3f& p : mesh.positions) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min<double>(lo[a], p[a]);
+      hi[a] = std::max<double>(hi[a], p[a]);
+    }
+  }
+  volume::VoxelBox box;
+  for (int a = 0; a < 3; ++a) {
+    box.origin[a] = static_cast<std::int64_t>(std::floor(lo[a] / s.grid.voxel_size)) - s.grid.half_width - 2;
+    box.size[a] = static_cast<std::int64_t>(std::ceil(hi[a] / s.grid.voxel_size)) + s.grid.half_width + 2 - box.origin[a] + 1;
+  }
+  const volume::InsideVotes votes = volume::vote_inside(mesh, s.grid.voxel_size, box);
+  std::uint64_t settled = 0;
+  for (auto _ : state) {
+    volume::InsideVotes copy = votes;
+    settled = volume::settle_ambiguous_votes(mesh, s.grid.voxel_size, copy);
+    benchmark::DoNotOptimize(copy.votes.data());
+  }
+  state.counters["ambiguous_voxels"] = static_cast<double>(settled);
+}
+
 void BM_RepairSoup200kTriangles(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(meshing::repair_soup(knot()));
 }
@@ -111,8 +141,10 @@ void BM_Scatter1MPoints(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_Voxelize200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Voxelize200kTrianglesWithHoles)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+// CPU is that of every thread, for a machine shared with other work.
+BENCHMARK(BM_Voxelize200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_Voxelize200kTrianglesWithHoles)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_VoxelizeSettleDisputes)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 BENCHMARK(BM_RepairSoup200kTriangles)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Scatter1MPoints)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "core/error.h"
 #include "sampling/scatter.h"
 #include "volume/mesh_to_volume.h"
 #include "volume/shapes.h"
@@ -106,6 +107,42 @@ TEST(WindingNumber, FastAgreesWithTheExactSumNearAndFar) {
   EXPECT_NEAR(closed.at(Vec3d(0.0, -9.0, 0.0)), 0.0, 1e-6);
 }
 
+// The batch evaluation that settles voxels: against the exact sum, near the surface (where the
+// triangles' solid angles are summed as one complex product) and away from it, and each value
+// independent of which other points share the batch.
+TEST(WindingNumber, ABatchAgreesWithTheExactSumAndIgnoresItsNeighbours) {
+  double removed = 0;
+  const io::Mesh mesh = open_scan(&removed);
+  const volume::WindingNumber winding(mesh);
+  std::mt19937_64 random(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_int_distribution<std::size_t> vertex(0, mesh.positions.size() - 1);
+  const double side = 0.08;  // about four voxels of the solid tests below
+  double worst = 0, sum = 0;
+  int samples = 0;
+  for (int box = 0; box < 40; ++box) {
+    // Half the boxes straddle the surface at a vertex, half lie anywhere around the mesh.
+    const Vec3d centre = box % 2 ? Vec3d(mesh.positions[vertex(random)])
+                                 : Vec3d(3.2 * unit(random) - 1.6, 3.2 * unit(random) - 1.6, 3.2 * unit(random) - 1.6);
+    const Vec3d lo = centre - Vec3d(side / 2), hi = centre + Vec3d(side / 2);
+    std::vector<Vec3d> points(volume::WindingNumber::kMaxBatch);
+    for (Vec3d& p : points) p = lo + Vec3d(unit(random), unit(random), unit(random)) * side;
+    std::vector<double> all(points.size()), few(8);
+    winding.at(points.data(), points.size(), lo, hi, all.data());
+    winding.at(points.data() + 20, few.size(), lo, hi, few.data());
+    for (std::size_t i = 0; i < few.size(); ++i) EXPECT_EQ(few[i], all[20 + i]);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const double error = std::fabs(all[i] - test::winding_number(mesh, points[i]));
+      worst = std::max(worst, error);
+      sum += error;
+      ++samples;
+    }
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_LT(sum / samples, 1e-3);
+  EXPECT_THROW(winding.at(nullptr, volume::WindingNumber::kMaxBatch + 1, Vec3d(0.0), Vec3d(0.0), nullptr), RuntimeError);
+}
+
 TEST(MeshToVolume, AnOpenScanWithLargeHolesKeepsItsPointsInside) {
   double removed = 0;
   const io::Mesh closed = test::blob_mesh(1.0, 5);
@@ -127,7 +164,7 @@ TEST(MeshToVolume, AnOpenScanWithLargeHolesKeepsItsPointsInside) {
               100 * removed, 100 * majority, 100 * settled, static_cast<unsigned long long>(report.ambiguous_voxels),
               static_cast<unsigned long long>(report.classified_voxels));
   EXPECT_GT(report.ambiguous_voxels, 0u);
-  EXPECT_GE(settled, 0.98);
+  EXPECT_GE(settled, 0.999);  // 0.98 is issue 17.5's target; the winding number does better
   EXPECT_LT(majority, 0.98);  // what issue 17.5 was about
 }
 
