@@ -9,7 +9,6 @@
 #include <array>
 #include <atomic>
 #include <cctype>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -160,33 +159,34 @@ const char* content_type(const fs::path& path) {
   return "application/octet-stream";
 }
 
-// A float as the double of its shortest decimal form, so that JSON carries "0.3" for 0.3f rather
-// than the 17 digits of its exact value: half the bytes, and the same float when read back.
-double shortest(float value) {
-  char buffer[32];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  *result.ptr = '\0';
-  return std::strtod(buffer, nullptr);
-}
-
+// The skeleton as typed arrays (base64, little-endian as the page's typed arrays read them): a
+// JSON list of 14k nodes' numbers took longer to write, send and parse than the growth's last
+// iterations.
 json skeleton_arrays(const skeleton::Skeleton& s) {
-  json positions = json::array(), parent = json::array(), radius = json::array(), born = json::array(),
-       depth = json::array(), tree = json::array();
-  for (std::size_t i = 0; i < s.positions.size(); ++i) {
-    for (int axis = 0; axis < 3; ++axis) positions.push_back(shortest(static_cast<float>(s.positions[i][axis])));
-    parent.push_back(s.parent[i]);
-    radius.push_back(i < s.radius.size() ? shortest(s.radius[i]) : 0.0);
-    born.push_back(i < s.born.size() ? s.born[i] : 0);
-    depth.push_back(i < s.depth.size() ? s.depth[i] : 0);
-    tree.push_back(i < s.tree.size() ? s.tree[i] : 0);
+  const std::size_t n = s.positions.size();
+  std::vector<float> positions(3 * n), radius(n, 0.0f);
+  std::vector<std::int32_t> parent(n), born(n, 0), depth(n, 0), tree(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int axis = 0; axis < 3; ++axis) positions[3 * i + static_cast<std::size_t>(axis)] = static_cast<float>(s.positions[i][axis]);
+    parent[i] = s.parent[i];
+    if (i < s.radius.size()) radius[i] = s.radius[i];
+    if (i < s.born.size()) born[i] = s.born[i];
+    if (i < s.depth.size()) depth[i] = s.depth[i];
+    if (i < s.tree.size()) tree[i] = s.tree[i];
   }
-  json leaf_positions = json::array(), leaf_scale = json::array();
+  std::vector<float> leaf_positions, leaf_scale;
   for (const skeleton::LeafSpot& leaf : s.leaves) {
-    for (int axis = 0; axis < 3; ++axis) leaf_positions.push_back(shortest(leaf.position[axis]));
-    leaf_scale.push_back(shortest(leaf.scale));
+    for (int axis = 0; axis < 3; ++axis) leaf_positions.push_back(leaf.position[axis]);
+    leaf_scale.push_back(leaf.scale);
   }
-  return {{"positions", positions}, {"parent", parent}, {"radius", radius}, {"born", born}, {"depth", depth}, {"tree", tree},
-          {"leaves", {{"positions", leaf_positions}, {"scale", leaf_scale}}}};
+  return {{"count", n},
+          {"positions", base64_of(positions)},
+          {"parent", base64_of(parent)},
+          {"radius", base64_of(radius)},
+          {"born", base64_of(born)},
+          {"depth", base64_of(depth)},
+          {"tree", base64_of(tree)},
+          {"leaves", {{"count", s.leaves.size()}, {"positions", base64_of(leaf_positions)}, {"scale", base64_of(leaf_scale)}}}};
 }
 
 // The attraction points a growth node read, and which of them are still alive: a point is alive

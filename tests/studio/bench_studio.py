@@ -50,7 +50,7 @@ try:
         cooks.append(cook_seconds)
         round_trips.append(set_seconds + cook_seconds)
         server_cooks.append(answer["seconds"])
-    nodes = len(answer["skeleton"]["parent"])
+    nodes = answer["skeleton"]["count"]
     print(f"edit segment_length -> new skeleton ({nodes} nodes): median "
           f"{statistics.median(round_trips):.3f} s request to response (set {statistics.median(sets):.3f} s, "
           f"cook {statistics.median(cooks):.3f} s, of it in the server {statistics.median(server_cooks):.3f} s) over {args.edits} edits")

@@ -4,6 +4,8 @@ what the command line says about the same graph.
 
 usage: check_api.py SCATREE SOURCE_DIR SCRATCH
 """
+import array as array_mod
+import base64
 import json
 import os
 import shutil
@@ -127,9 +129,15 @@ try:
     run_nodes = next(e for e in json.load(open(report_path))["nodes"] if e["name"] == "tree")["output"]["nodes"]
     status, answer, _ = server.request("POST", "/api/cook", {"node": "tree"})
     skeleton = answer.get("skeleton", {}) if status == 200 else {}
-    count = len(skeleton.get("parent", []))
-    check(status == 200 and count == run_nodes and len(skeleton["positions"]) == 3 * count and
-          len(skeleton["born"]) == count and len(skeleton["radius"]) == count, f"cook tree: {count} nodes, the CLI {run_nodes}")
+    count = skeleton.get("count", -1)
+
+    def array(name, kind):  # a base64 typed array of the answer, as the page reads it
+        return array_mod.array(kind, base64.b64decode(skeleton[name]))
+
+    check(status == 200 and count == run_nodes and len(array("positions", "f")) == 3 * count and
+          len(array("parent", "i")) == count and len(array("born", "i")) == count and len(array("radius", "f")) == count and
+          array("parent", "i")[0] == -1 and all(0 <= p < i for i, p in enumerate(array("parent", "i")) if i > 0),
+          f"cook tree: {count} nodes, the CLI {run_nodes}, parents before their children")
     check(answer["entry"]["output"]["nodes"] == run_nodes, "its report entry gives the same count")
     status, answer, _ = server.request("POST", "/api/cook", {"node": "tree"})
     check(status == 200 and all(e["cache"] == "hit" for e in answer["entries"] if e["name"] == "tree"),
@@ -186,7 +194,7 @@ try:
     subprocess.run([scatree, "run", graph, "--node", "radii", "--set", f"tree.segment_length={burst[-1]}", "--report", report_path, "--quiet"],
                    check=True)
     run_nodes = next(e for e in json.load(open(report_path))["nodes"] if e["name"] == "radii")["output"]["nodes"]
-    served = len(results[len(burst) - 1][1]["skeleton"]["parent"])
+    served = results[len(burst) - 1][1]["skeleton"]["count"]
     check(served == run_nodes, f"the burst ends with the last edit's tree: {served} nodes, the CLI {run_nodes}")
     status, _, _ = server.request("POST", "/api/set", {"node": "tree", "param": "segment_length", "value": 0.04})
 
@@ -198,7 +206,7 @@ try:
         status, answer, _ = server.request("POST", "/api/cook", {"node": "radii"})
         times.append(time.perf_counter() - start)
     print(f"set + cook radii round trip: median {statistics.median(times):.3f} s over {len(times)} edits "
-          f"(server cook {answer['seconds']:.3f} s, {len(answer['skeleton']['parent'])} nodes)")
+          f"(server cook {answer['seconds']:.3f} s, {answer['skeleton']['count']} nodes)")
 
     # An edit, saved: the file differs in that value alone, and the CLI grows the same tree from it.
     status, answer, _ = server.request("POST", "/api/set", {"node": "tree", "param": "segment_length", "value": 0.05})
@@ -213,7 +221,7 @@ try:
           f"the saved file differs in segment_length alone: {changed}")
     subprocess.run([scatree, "run", edited_path, "--node", "tree", "--report", report_path, "--quiet"], check=True)
     run_nodes = next(e for e in json.load(open(report_path))["nodes"] if e["name"] == "tree")["output"]["nodes"]
-    check(run_nodes == len(cooked["skeleton"]["parent"]), f"scatree run on the saved file: {run_nodes} nodes, served {len(cooked['skeleton']['parent'])}")
+    check(run_nodes == cooked["skeleton"]["count"], f"scatree run on the saved file: {run_nodes} nodes, served {cooked['skeleton']['count']}")
 finally:
     code = server.stop()
     print(server.process.stderr.read()[-2000:], end="")

@@ -102,7 +102,7 @@ try:
     # (not bit for bit: the layers are added to the scene again, in another order)
     check(abs(lit_back - lit_lines) <= lit_lines // 100 and back_hash != tubes_hash and driver.execute_script(COUNTS)["tube_triangles"] == 0,
           f"lines again cover what they did: {lit_back} lit against {lit_lines}")
-    leaves = len(answer["skeleton"]["leaves"]["scale"])
+    leaves = answer["skeleton"]["leaves"]["count"]
     check(counts["leaves"] == leaves and leaves > 0, f"the leaf spots layer: {counts['leaves']} of {leaves}")
     driver.find_element(By.CSS_SELECTOR, '#layers input[data-layer="leaves"]').click()
     _, no_leaves_hash, _, _ = driver.execute_script(CANVAS_PIXELS)
@@ -119,7 +119,7 @@ try:
     canvas = driver.find_element(By.CSS_SELECTOR, "#viewport canvas")
     x, y = driver.execute_script("return window.studio.viewport.gizmoOnScreen('crown')")
     size = canvas.size
-    cooks, before_nodes = counter(driver, "cooks"), len(answer["skeleton"]["parent"])
+    cooks, before_nodes = counter(driver, "cooks"), answer["skeleton"]["count"]
     ActionChains(driver).move_to_element_with_offset(canvas, int(x - size["width"] / 2), int(y - size["height"] / 2)) \
         .click_and_hold().move_by_offset(40, 0).move_by_offset(40, 0).release().perform()
     wait.until(lambda d: counter(d, "moves") >= 1 and counter(d, "cooks") > cooks)
@@ -128,8 +128,8 @@ try:
     moved = driver.execute_script(LAST_COOK)
     check(translate != crown_translate and abs(translate[1] - crown_translate[1]) < 0.05,
           f"the drag moved the crown sideways on the server: translate {crown_translate} -> {translate}")
-    check(any(e["name"] == "crown" and e["cache"] == "miss" for e in moved["entries"]) and len(moved["skeleton"]["parent"]) != before_nodes,
-          f"and the tree grew again: {before_nodes} -> {len(moved['skeleton']['parent'])} nodes")
+    check(any(e["name"] == "crown" and e["cache"] == "miss" for e in moved["entries"]) and moved["skeleton"]["count"] != before_nodes,
+          f"and the tree grew again: {before_nodes} -> {moved['skeleton']['count']} nodes")
 
     # The mesh: display the convert_vdb node.
     cooks = counter(driver, "cooks")
@@ -201,7 +201,7 @@ try:
     wait.until(lambda d: counter(d, "loads") > loads)
     again = driver.execute_script(TREE_STATE)
     first = json.loads(trees[0])
-    check(again == trees[0], f"the first thumbnail opens the first tree again: {len(first['skeleton']['parent'])} nodes, same arrays and parameters")
+    check(again == trees[0], f"the first thumbnail opens the first tree again: {first['skeleton']['count']} nodes, same arrays and parameters")
     check(driver.find_element(By.CSS_SELECTOR, "#gallery img.current").get_attribute("data-id") == "1", "and marks it current")
 
     # The served graph opens again from the gallery, with its edits gone.

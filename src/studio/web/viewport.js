@@ -18,6 +18,22 @@ export function decode(text, Type) {
   return new Type(bytes.buffer, 0, bytes.length / Type.BYTES_PER_ELEMENT);
 }
 
+// The server's skeleton (its arrays in base64: positions and radius float32, the rest int32) with
+// typed arrays in their place.
+export function decodeSkeleton(s) {
+  const leaves = s.leaves || { positions: '', scale: '' };
+  return {
+    count: s.count,
+    positions: decode(s.positions, Float32Array),
+    parent: decode(s.parent, Int32Array),
+    radius: decode(s.radius, Float32Array),
+    born: decode(s.born, Int32Array),
+    depth: decode(s.depth, Int32Array),
+    tree: decode(s.tree, Int32Array),
+    leaves: { positions: decode(leaves.positions, Float32Array), scale: decode(leaves.scale, Float32Array) },
+  };
+}
+
 export class Viewport {
   constructor(element, { onGizmoMoved } = {}) {
     this.element = element;
@@ -81,9 +97,10 @@ export class Viewport {
     if (object) this.scene.add(object);
   }
 
-  // skeleton: {positions (flat xyz), parent, depth, tree, radius, born, leaves}. Returns the last
-  // birth iteration.
+  // skeleton: {positions (flat xyz), parent, depth, tree, radius, born, leaves}, as the server
+  // sends it (base64) or decoded. Returns the last birth iteration.
   showSkeleton(skeleton, frameCamera) {
+    if (typeof skeleton.positions === 'string') skeleton = decodeSkeleton(skeleton);
     this.skeleton = skeleton;
     const { positions, parent, born } = skeleton;
     const order = [];
@@ -176,7 +193,8 @@ export class Viewport {
     if (!lines || !this.skeleton) return;
     const { depth, tree, radius } = this.skeleton;
     const rgb = lines.geometry.attributes.color.array;
-    const maxDepth = Math.max(1, ...depth);
+    let maxDepth = 1;
+    for (const d of depth) maxDepth = Math.max(maxDepth, d);
     let maxRadius = 0;
     for (const r of radius) maxRadius = Math.max(maxRadius, r);
     const colour = new THREE.Color();
