@@ -142,21 +142,36 @@ Case make_case(int index) {
   return c;
 }
 
+sca::GrowthInput input_of(const Case& c) {
+  sca::GrowthInput input;
+  input.points = &c.points;
+  input.roots = c.roots;
+  input.obstacle = c.obstacle.get();
+  return input;
+}
+
+bool roots_clear(const Case& c) {
+  if (!c.obstacle) return true;
+  for (const Vec3d& root : c.roots) {
+    if (!(c.obstacle->distance(root) > 0)) return false;
+  }
+  return true;
+}
+
+// The tree grown on at most `threads` threads.
+skeleton::Skeleton grow_on(int threads, const sca::GrowthInput& input, const sca::GrowthSettings& s) {
+  tbb::global_control control(tbb::global_control::max_allowed_parallelism, threads);
+  return sca::grow(input, s);
+}
+
 }  // namespace
 
 TEST(Growth, FastPathMatchesThePlainReferenceOn50RandomizedCases) {
   std::size_t nodes = 0, leaves = 0, spawned_cases = 0;
   for (int index = 0; index < 50; ++index) {
     Case c = make_case(index);
-    sca::GrowthInput input;
-    input.points = &c.points;
-    input.roots = c.roots;
-    input.obstacle = c.obstacle.get();
-    if (c.obstacle) {
-      bool blocked = false;
-      for (const Vec3d& root : c.roots) blocked = blocked || !(c.obstacle->distance(root) > 0);
-      if (blocked) continue;
-    }
+    if (!roots_clear(c)) continue;
+    const sca::GrowthInput input = input_of(c);
     sca::GrowthReport report;
     const skeleton::Skeleton fast = sca::grow(input, c.settings, &report);
     const skeleton::Skeleton reference = test::reference_grow(input, c.settings);
@@ -180,15 +195,7 @@ TEST(Growth, OneAndTwoThreadsGiveTheSameBytes) {
     sca::GrowthInput input;
     input.points = &c.points;
     input.roots = c.roots;
-    skeleton::Skeleton one, two;
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
-      one = sca::grow(input, c.settings);
-    }
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
-      two = sca::grow(input, c.settings);
-    }
+    const skeleton::Skeleton one = grow_on(1, input, c.settings), two = grow_on(2, input, c.settings);
     EXPECT_TRUE(same_bytes(one, two)) << c.description;
   }
   // And on a workload big enough to split across threads many times.
@@ -198,15 +205,7 @@ TEST(Growth, OneAndTwoThreadsGiveTheSameBytes) {
   input.roots = {Vec3d(0, 0, 0.4)};
   sca::GrowthSettings s;
   s.segment_length = 0.02;
-  skeleton::Skeleton one, two;
-  {
-    tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
-    one = sca::grow(input, s);
-  }
-  {
-    tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
-    two = sca::grow(input, s);
-  }
+  const skeleton::Skeleton one = grow_on(1, input, s), two = grow_on(2, input, s);
   EXPECT_TRUE(same_bytes(one, two));
 }
 
@@ -360,22 +359,6 @@ Case make_case_with_new_rules(int index) {
   return c;
 }
 
-sca::GrowthInput input_of(const Case& c) {
-  sca::GrowthInput input;
-  input.points = &c.points;
-  input.roots = c.roots;
-  input.obstacle = c.obstacle.get();
-  return input;
-}
-
-bool roots_clear(const Case& c) {
-  if (!c.obstacle) return true;
-  for (const Vec3d& root : c.roots) {
-    if (!(c.obstacle->distance(root) > 0)) return false;
-  }
-  return true;
-}
-
 double angle_degrees(const Vec3d& a, const Vec3d& b) {
   return std::acos(std::clamp((a ^ b) / (a.length() * b.length()), -1.0, 1.0)) * 180.0 / kPi;
 }
@@ -411,15 +394,7 @@ TEST(Growth, NewRulesGiveTheSameBytesOnOneAndTwoThreads) {
   for (int index : {3, 7, 11}) {  // all three rules at once
     Case c = make_case_with_new_rules(index);
     const sca::GrowthInput input = input_of(c);
-    skeleton::Skeleton one, two;
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
-      one = sca::grow(input, c.settings);
-    }
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
-      two = sca::grow(input, c.settings);
-    }
+    const skeleton::Skeleton one = grow_on(1, input, c.settings), two = grow_on(2, input, c.settings);
     EXPECT_TRUE(same_bytes(one, two)) << c.description;
   }
 }
@@ -682,15 +657,7 @@ TEST(Growth, LayeringAndSuckersGiveTheSameBytesOnOneAndTwoThreads) {
   for (int index : {2, 5, 8}) {  // both rules at once
     Case c = make_case_with_layering_and_suckers(index);
     const sca::GrowthInput input = input_of(c);
-    skeleton::Skeleton one, two;
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 1);
-      one = sca::grow(input, c.settings);
-    }
-    {
-      tbb::global_control control(tbb::global_control::max_allowed_parallelism, 2);
-      two = sca::grow(input, c.settings);
-    }
+    const skeleton::Skeleton one = grow_on(1, input, c.settings), two = grow_on(2, input, c.settings);
     EXPECT_TRUE(same_bytes(one, two)) << c.description;
     EXPECT_EQ(one.tree, two.tree) << c.description;
   }
