@@ -44,6 +44,7 @@ scatree_test(test_sca sca/test_growth.cpp sca/test_skeleton.cpp sca/test_grow_ti
 target_link_libraries(test_sca PRIVATE scatree_sca scatree_skeleton scatree_volume scatree_io TBB::tbb)
 add_executable(bench_growth bench/bench_growth.cpp)
 target_link_libraries(bench_growth PRIVATE scatree_sca benchmark::benchmark)
+target_include_directories(bench_growth PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_growth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 scatree_test(test_tubes tubes/test_tubes.cpp tubes/test_tree_quality.cpp tubes/test_voxel_bound.cpp)
@@ -69,6 +70,7 @@ target_link_libraries(test_render PRIVATE scatree_render OpenEXR::OpenEXR)
 
 add_executable(bench_render bench/bench_render.cpp)
 target_link_libraries(bench_render PRIVATE scatree_render scatree_sca benchmark::benchmark)
+target_include_directories(bench_render PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # The farm template, checked and run with Open Job Description's tools (openjd-cli, in build/venv).
@@ -115,6 +117,7 @@ scatree_test(test_motion sca/test_motion.cpp)
 target_link_libraries(test_motion PRIVATE scatree_skeleton scatree_meshing scatree_sca scatree_io TBB::tbb)
 add_executable(bench_motion bench/bench_motion.cpp)
 target_link_libraries(bench_motion PRIVATE scatree_skeleton scatree_meshing scatree_sca benchmark::benchmark)
+target_include_directories(bench_motion PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # `scatree serve`: the security refusals and the JSON API over HTTP, then the page in headless Chromium (Selenium).

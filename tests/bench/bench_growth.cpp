@@ -11,6 +11,7 @@
 
 #include "core/random.h"
 #include "sca/growth.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -26,13 +27,7 @@ Workload workload(std::size_t n) {
   Workload w;
   const bool large = n >= 1'000'000;
   const float influence = large ? 0.1f : 0.3f, kill = large ? 0.02f : 0.04f;
-  RandomStream random(1, "ball");
-  w.points.reserve(n);
-  while (w.points.size() < n) {
-    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-    if (q.length2() > 1) continue;
-    w.points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), influence, kill, 1.0f, 0.0f, 0);
-  }
+  w.points = test::ball_points(n, Vec3d(0, 0, 1.5), 1.0, 1, influence, kill);
   w.input.roots = {Vec3d(0, 0, large ? 0.45 : 0.4)};
   w.settings.segment_length = large ? 0.01 : 0.02;
   w.settings.influence_radius = influence;

@@ -9,6 +9,7 @@
 #include "meshing/deform.h"
 #include "sca/growth.h"
 #include "skeleton/wind.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -16,13 +17,7 @@ namespace {
 
 const skeleton::Skeleton& tree() {
   static const skeleton::Skeleton s = [] {
-    io::PointCloud points;
-    RandomStream random(3, "ball");
-    while (points.size() < 20000) {
-      const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-      if (q.length2() > 1) continue;
-      points.push_back(Vec3f(q + Vec3d(0, 1.5, 0)), 0.2f, 0.02f, 1.0f, 0.5f, 0);
-    }
+    const io::PointCloud points = test::ball_points(20000, Vec3d(0, 1.5, 0), 1.0, 3, 0.2f, 0.02f, 0.5f);
     sca::GrowthInput input;
     input.points = &points;
     input.roots = {Vec3d(0, 0, 0)};

@@ -28,6 +28,7 @@
 #include "tubes/tubes.h"
 #include "volume/level_set_grid.h"
 #include "volume/level_set_to_mesh.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -37,13 +38,7 @@ constexpr double kVoxel = 0.00125;
 
 const skeleton::Skeleton& tree() {
   static const skeleton::Skeleton s = [] {
-    io::PointCloud points;
-    RandomStream random(1, "ball");
-    while (points.size() < 2000) {
-      const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-      if (q.length2() > 1) continue;
-      points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), 0.3f, 0.04f, 1.0f, 0.0f, 0);
-    }
+    const io::PointCloud points = test::ball_points(2000, Vec3d(0, 0, 1.5), 1.0, 1, 0.3f, 0.04f);
     sca::GrowthInput input;
     input.points = &points;
     input.roots = {Vec3d(0, 0, 0.4)};
@@ -144,14 +139,7 @@ void quality(const char* name, const io::Mesh& mesh, std::uint64_t active) {
 
 // bench_growth's 1M workload with pipe_radii's default exponent.
 skeleton::Skeleton hero_tree() {
-  io::PointCloud points;
-  RandomStream random(1, "ball");
-  points.reserve(1'000'000);
-  while (points.size() < 1'000'000) {
-    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-    if (q.length2() > 1) continue;
-    points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), 0.1f, 0.02f, 1.0f, 0.0f, 0);
-  }
+  const io::PointCloud points = test::ball_points(1'000'000, Vec3d(0, 0, 1.5), 1.0, 1, 0.1f, 0.02f);
   sca::GrowthInput input;
   input.points = &points;
   input.roots = {Vec3d(0, 0, 0.45)};

@@ -24,6 +24,7 @@
 #include "volume/level_set_to_mesh.h"
 #include "volume/primitives.h"
 #include "volume/shapes.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -81,13 +82,7 @@ constexpr double kTreeVoxel = 0.004;
 // A grown tree as convert_vdb meshes it (relax 2, clean-up), about 100k faces.
 const io::Mesh& tree_mesh() {
   static const io::Mesh mesh = [] {
-    io::PointCloud points;
-    RandomStream random(11, "crown");
-    while (points.size() < 800) {
-      const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-      if (q.length2() > 1) continue;
-      points.push_back(Vec3f(Vec3d(0, 1.6, 0) + q * 0.7), 0.3f, 0.08f, 1.0f, 0.0f, 0);
-    }
+    const io::PointCloud points = test::ball_points(800, Vec3d(0, 1.6, 0), 0.7, 11, 0.3f, 0.08f, 0.0f, "crown");
     sca::GrowthInput input;
     input.points = &points;
     input.roots = {Vec3d(0, 0, 0)};
@@ -208,7 +203,9 @@ TEST(Decimate, SphereAndTorusKeepTheirGenusAndStayOnTheSurface) {
       // At a tenth of the faces CGAL's placement (vertices moved off the surface to where the
       // chords err least) beats collapses onto input vertices on a smooth shape: both stay within
       // a quarter voxel, the bound below.
-      if (fraction > 0.2) EXPECT_LE(ours, 1.1 * cgal + 0.02) << "voxels; CGAL " << cgal;
+      if (fraction > 0.2) {
+        EXPECT_LE(ours, 1.1 * cgal + 0.02) << "voxels; CGAL " << cgal;
+      }
       EXPECT_LT(ours, 0.25) << "voxels; CGAL " << cgal;
       // Against the exact surface: the full mesh's own error plus what the chords cut off.
       EXPECT_LT(max_analytic_distance(fewer, shape.distance, spacing) / grid.voxel_size, meshed + 0.25);

@@ -10,6 +10,7 @@
 #include "sca/reference.h"
 #include "volume/distance_sampler.h"
 #include "volume/primitives.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -30,17 +31,7 @@ class SphereObstacle : public sca::ObstacleField {
   std::unique_ptr<volume::DistanceSampler> sampler_;
 };
 
-io::PointCloud ball_points(std::size_t n, const Vec3d& centre, double radius, std::uint64_t seed, float influence,
-                           float kill) {
-  io::PointCloud points;
-  RandomStream random(seed, "ball");
-  while (points.size() < n) {
-    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-    if (q.length2() > 1) continue;
-    points.push_back(Vec3f(centre + q * radius), influence, kill, 1.0f, 0.0f, 0);
-  }
-  return points;
-}
+using test::ball_points;
 
 void expect_same_tree(const skeleton::Skeleton& fast, const skeleton::Skeleton& reference, double D,
                       const std::string& what) {

@@ -15,6 +15,7 @@
 #include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
 #include "volume/shapes.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -23,13 +24,7 @@ namespace {
 constexpr double kVoxel = 0.0025;
 
 skeleton::Skeleton grown_tree() {
-  io::PointCloud points;
-  RandomStream random(11, "crown");
-  while (points.size() < 1500) {
-    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-    if (q.length2() > 1) continue;
-    points.push_back(Vec3f(Vec3d(0, 1.6, 0) + q * 0.7), 0.3f, 0.08f, 1.0f, 0.0f, 0);
-  }
+  const io::PointCloud points = test::ball_points(1500, Vec3d(0, 1.6, 0), 0.7, 11, 0.3f, 0.08f, 0.0f, "crown");
   sca::GrowthInput input;
   input.points = &points;
   input.roots = {Vec3d(0, 0, 0)};

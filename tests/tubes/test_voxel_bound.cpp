@@ -14,6 +14,7 @@
 #include "skeleton/skeleton.h"
 #include "tubes/tubes.h"
 #include "tubes/voxel_bound.h"
+#include "support/ball_points.h"
 
 using namespace scatree;
 
@@ -64,13 +65,7 @@ skeleton::Skeleton random_skeleton(RandomStream& r, double voxel) {
 
 // A grown tree: the workload of bench_tubes, a quarter of the points.
 skeleton::Skeleton grown_tree() {
-  io::PointCloud points;
-  RandomStream random(1, "ball");
-  while (points.size() < 500) {
-    const Vec3d q(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-    if (q.length2() > 1) continue;
-    points.push_back(Vec3f(q + Vec3d(0, 0, 1.5)), 0.3f, 0.04f, 1.0f, 0.0f, 0);
-  }
+  const io::PointCloud points = test::ball_points(500, Vec3d(0, 0, 1.5), 1.0, 1, 0.3f, 0.04f);
   sca::GrowthInput input;
   input.points = &points;
   input.roots = {Vec3d(0, 0, 0.4)};
