@@ -198,6 +198,7 @@ export class Viewport {
     let maxRadius = 0;
     for (const r of radius) maxRadius = Math.max(maxRadius, r);
     const colour = new THREE.Color();
+    const perSegment = this.skeletonTubes ? 2 * Viewport.kTubeSides : 2;  // vertices
     this.order.forEach((child, k) => {
       if (mode === 'tree') {
         colour.setHSL(kCloudHues[tree[child] % kCloudHues.length], 0.75, 0.55);
@@ -207,7 +208,6 @@ export class Viewport {
       } else {
         colour.setHSL(0.08 + 0.25 * (depth[child] / maxDepth), 0.7, 0.35 + 0.3 * (depth[child] / maxDepth));
       }
-      const perSegment = this.skeletonTubes ? 2 * Viewport.kTubeSides : 2;
       for (let v = 0; v < perSegment; ++v) rgb.set([colour.r, colour.g, colour.b], 3 * (perSegment * k + v));
     });
     lines.geometry.attributes.color.needsUpdate = true;
