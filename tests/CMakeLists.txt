@@ -105,6 +105,9 @@ target_link_libraries(test_io_skeleton PRIVATE scatree_io)
 # Decimation (meshoptimizer) against CGAL's edge collapse: the test, and the benchmark on the default tree.
 scatree_test(test_decimate meshing/test_decimate.cpp)
 target_link_libraries(test_decimate PRIVATE scatree_meshing scatree_tubes scatree_sca scatree_skeleton scatree_volume CGAL::CGAL)
+# Meshing tile by tile against meshing the whole grid.
+scatree_test(test_tiled_mesh meshing/test_tiled_mesh.cpp)
+target_link_libraries(test_tiled_mesh PRIVATE scatree_meshing scatree_tubes scatree_sca scatree_skeleton scatree_volume TBB::tbb)
 add_executable(bench_decimate bench/bench_decimate.cpp)
 target_link_libraries(bench_decimate PRIVATE scatree_meshing scatree_io CGAL::CGAL benchmark::benchmark)
 target_compile_definitions(bench_decimate PRIVATE SCATREE_BINARY="$<TARGET_FILE:scatree>" SCATREE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

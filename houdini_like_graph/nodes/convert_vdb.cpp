@@ -1,10 +1,8 @@
 // convert_vdb: level set -> triangle mesh.
 #include "houdini_like_graph/cook_context.h"
 #include "houdini_like_graph/registry.h"
-#include "meshing/cleanup.h"
-#include "meshing/decimate.h"
+#include "meshing/tiled_mesh.h"
 #include "tubes/tubes.h"
-#include "volume/level_set_to_mesh.h"
 
 namespace scatree::graph {
 namespace {
@@ -13,8 +11,12 @@ NodeSpec declare_convert_vdb() {
   return NodeSpec("convert_vdb",
                   "Meshes a level set's surface with OpenVDB's volumeToMesh: triangles wound counter-clockwise seen from "
                   "outside, quads split along their shorter diagonal, normals from the distance field's gradient; with the "
-                  "skeleton connected, bark UVs (u around, v along the nearest branch, in uv_tile units).")
-      .revision(2)  // 2: relaxation steps back onto the surface by at most a voxel, never along a weak gradient
+                  "skeleton connected, bark UVs (u around, v along the nearest branch, in uv_tile units). The surface is "
+                  "meshed, cleaned and decimated a tile at a time, the tiles stitched exactly, so memory follows the "
+                  "result, not the whole mesh at full resolution.")
+      // 2: relaxation steps back onto the surface by at most a voxel, never along a weak gradient
+      // 3: meshed tile by tile (the vertices come in another order; decimation is per tile)
+      .revision(3)
       .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
       .optional_input("skeleton", {DataKind::kSkeleton}, "the skeleton the level set came from: bark UVs around and along its branches")
       .outputs(DataKind::kMesh)
@@ -35,19 +37,25 @@ NodeSpec declare_convert_vdb() {
                          "at one position where two branches touch inside a voxel (welded, they would pinch the surface)"))
       .param(param::integer("min_piece_faces", 16, "with cleanup: pieces with fewer faces are dropped (the largest piece stays)")
                  .at_least(0).at_most(1000000000))
+      .param(param::integer("tile_size", 256,
+                            "voxels a side of the tiles the surface is meshed in, a multiple of 8: smaller tiles hold "
+                            "less memory at once, and cost more time and (decimated) more faces along their seams; "
+                            "the surface is the same")
+                 .at_least(32).at_most(65536))
       .cooks([](CookContext& c) -> DataPtr {
-        volume::MeshingSettings s;
-        s.isovalue = c.number("isovalue");
-        s.adaptivity = c.number("adaptivity");
-        s.relax = static_cast<int>(c.integer("relax"));
-        const volume::LevelSet& level_set = c.input_as<LevelSetData>(0).level_set();
-        io::Mesh mesh = volume::level_set_to_mesh(level_set, s);
-        if (c.flag("cleanup")) meshing::clean_up(mesh, static_cast<std::size_t>(c.integer("min_piece_faces")));
-        const auto budget = static_cast<std::size_t>(c.integer("decimate_faces"));
-        if (budget > 0 && mesh.triangles.size() > budget) {
-          mesh = meshing::decimate(mesh, budget);
-          volume::set_normals_from_gradient(level_set, mesh);
+        meshing::TiledMeshing s;
+        s.meshing.isovalue = c.number("isovalue");
+        s.meshing.adaptivity = c.number("adaptivity");
+        s.meshing.relax = static_cast<int>(c.integer("relax"));
+        s.tile_voxels = static_cast<int>(c.integer("tile_size"));
+        if (s.tile_voxels % 8 != 0) {
+          c.fail("tile_size must be a multiple of 8 (OpenVDB's leaf), not " + std::to_string(s.tile_voxels), "tile_size");
         }
+        s.cleanup = c.flag("cleanup");
+        s.min_piece_faces = static_cast<std::size_t>(c.integer("min_piece_faces"));
+        s.max_faces = static_cast<std::size_t>(c.integer("decimate_faces"));
+        const volume::LevelSet& level_set = c.input_as<LevelSetData>(0).level_set();
+        io::Mesh mesh = meshing::mesh_level_set(level_set, s);
         if (c.input_count() > 1) tubes::bark_uvs(c.input_as<SkeletonData>(1).skeleton(), mesh, c.number("uv_tile"));
         return std::make_shared<MeshData>(std::move(mesh));
       });

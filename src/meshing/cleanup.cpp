@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <map>
 #include <numeric>
 #include <vector>
 
@@ -19,8 +18,14 @@ std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t v) {
 
 CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
   CleanupReport report;
+  drop_small_pieces(mesh, min_component_faces, report);
+  separate_coincident_vertices(mesh, report);
+  return report;
+}
+
+void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report) {
   const std::size_t n = mesh.positions.size();
-  if (n == 0) return report;
+  if (n == 0) return;
 
   // Pieces by shared vertex.
   std::vector<std::uint32_t> parent(n);
@@ -59,18 +64,23 @@ CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
     }
     mesh = std::move(kept);
   }
+}
 
-  // Vertices sharing one position.
-  std::map<std::array<float, 3>, std::vector<std::uint32_t>> at;
-  for (std::uint32_t v = 0; v < mesh.positions.size(); ++v) {
+void separate_coincident_vertices(io::Mesh& mesh, CleanupReport& report) {
+  // Vertices sharing one position: sorted by position, runs of equal ones.
+  std::vector<std::uint32_t> order(mesh.positions.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto key = [&](std::uint32_t v) {
     const Vec3f& p = mesh.positions[v];
-    at[{p.x, p.y, p.z}].push_back(v);
-  }
+    return std::array<float, 3>{p.x, p.y, p.z};
+  };
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
   std::vector<char> shared(mesh.positions.size(), 0);
-  for (const auto& [position, group] : at) {
-    if (group.size() < 2) continue;
-    for (std::uint32_t v : group) shared[v] = 1;
+  bool any = false;
+  for (std::size_t i = 1; i < order.size(); ++i) {
+    if (key(order[i]) == key(order[i - 1])) shared[order[i]] = shared[order[i - 1]] = 1, any = true;
   }
+  if (!any) return;
   std::vector<Vec3d> sum(mesh.positions.size(), Vec3d(0.0));
   std::vector<int> count(mesh.positions.size(), 0);
   for (const auto& t : mesh.triangles) {
@@ -89,7 +99,6 @@ CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
     mesh.positions[v] = Vec3f(p + (centroid - p) * 0.01);
     report.separated_vertices++;
   }
-  return report;
 }
 
 }  // namespace scatree::meshing

@@ -21,4 +21,8 @@ struct CleanupReport {
 //   centroid of its own neighbours, which parts the sheets by far less than a voxel.
 CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces);
 
+// The two halves of clean_up, for meshes made piece by piece (meshing/tiled_mesh.h).
+void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report);
+void separate_coincident_vertices(io::Mesh& mesh, CleanupReport& report);
+
 }  // namespace scatree::meshing

@@ -20,6 +20,7 @@
 #include <cfloat>
 #include <cstdint>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -53,7 +54,7 @@ struct Welded {
   std::size_t faces() const { return indices.size() / 3; }
 };
 
-Welded weld(const io::Mesh& mesh) {
+Welded weld(const io::Mesh& mesh, std::vector<unsigned int>* remap_out = nullptr) {
   const std::size_t n = mesh.positions.size();
   std::vector<float> xyz(n * 3);
   for (std::size_t v = 0; v < n; ++v) {
@@ -69,6 +70,7 @@ Welded weld(const io::Mesh& mesh) {
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     for (int k = 0; k < 3; ++k) w.indices[f * 3 + k] = remap[mesh.triangles[f][k]];
   }
+  if (remap_out) *remap_out = std::move(remap);
   return w;
 }
 
@@ -586,19 +588,43 @@ std::size_t chunk_faces_for(double ratio) {
 
 }  // namespace
 
-io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
+io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces, bool quiet, const std::vector<char>* keep_around) {
   if (mesh.triangles.size() <= max_faces) {
     io::Mesh copy = mesh;
     copy.normals.clear();
     return copy;
   }
-  const Welded full = weld(mesh);
-  const double ratio = static_cast<double>(max_faces) / static_cast<double>(full.faces());
+  std::vector<unsigned int> remap;
+  const Welded full = weld(mesh, &remap);
+  // The faces kept around the flagged vertices; the budget left goes to the others.
+  std::vector<char> keep(keep_around ? full.vertices() : 0, 0);
+  std::size_t kept_faces = 0;
+  if (keep_around) {
+    for (std::size_t v = 0; v < remap.size(); ++v) {
+      if ((*keep_around)[v]) keep[remap[v]] = 1;
+    }
+    for (std::size_t f = 0; f < full.faces(); ++f) {
+      kept_faces += keep[full.indices[f * 3]] || keep[full.indices[f * 3 + 1]] || keep[full.indices[f * 3 + 2]];
+    }
+  }
+  const double ratio = kept_faces >= full.faces() ? 1.0
+                       : static_cast<double>(max_faces > kept_faces ? max_faces - kept_faces : 0) /
+                             static_cast<double>(full.faces() - kept_faces);
   std::vector<Chunk> chunks = make_chunks(full, chunk_faces_for(ratio));
-  for (Chunk& chunk : chunks) chunk.ratio = ratio;
+  for (Chunk& chunk : chunks) {
+    chunk.ratio = ratio;
+    if (keep.empty()) continue;
+    for (std::uint32_t f : chunk.faces) {
+      for (int k = 0; k < 3; ++k) {
+        if (keep[full.indices[f * 3 + k]]) chunk.keep_around.push_back(full.indices[f * 3 + k]);
+      }
+    }
+    sort_unique(chunk.keep_around);
+  }
   SharedEdges shared(full, chunks);
 
-  Progress progress("decimate", full.faces());
+  std::optional<Progress> progress;
+  if (!quiet) progress.emplace("decimate", full.faces());
   std::atomic<std::uint64_t> done{0};
   tbb::enumerable_thread_specific<Indices> scratch(Indices(full.vertices(), UINT32_MAX));
   Indices todo(chunks.size());
@@ -610,7 +636,8 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
       chunk.shared_edges = shared.uses(chunk.result);
       const bool count = chunk.checked && !chunk.counted;
       chunk.counted = chunk.counted || count;
-      progress.update(done += count ? chunk.faces.size() : 0);
+      done += count ? chunk.faces.size() : 0;
+      if (progress) progress->update(done);
     });
     // A chunk that failed without showing where is halved and both halves redone, down to
     // kSmallestChunk faces; a chunk that small keeps its faces as they are.
@@ -654,8 +681,8 @@ io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces) {
   Indices result;
   for (const Chunk& chunk : chunks) result.insert(result.end(), chunk.result.begin(), chunk.result.end());
   io::Mesh out = compact(full, result);
-  progress.finish(std::to_string(out.triangles.size()) + " faces");
-  if (out.triangles.size() > max_faces) {
+  if (progress) progress->finish(std::to_string(out.triangles.size()) + " faces");
+  if (!quiet && out.triangles.size() > max_faces) {
     log_warning("decimate: " + std::to_string(out.triangles.size()) + " faces remain over the budget of " +
                 std::to_string(max_faces) + ": no more can go without tearing the surface");
   }
