@@ -105,6 +105,10 @@ target_link_libraries(test_io_skeleton PRIVATE scatree_io)
 # Decimation (meshoptimizer) against CGAL's edge collapse: the test, and the benchmark on the default tree.
 scatree_test(test_decimate meshing/test_decimate.cpp)
 target_link_libraries(test_decimate PRIVATE scatree_meshing scatree_tubes scatree_sca scatree_skeleton scatree_volume CGAL::CGAL)
+# check_mesh on a file, for the scale benchmark.
+add_executable(bench_mesh_check bench/mesh_check.cpp)
+target_link_libraries(bench_mesh_check PRIVATE scatree_meshing scatree_io)
+
 # Meshing tile by tile against meshing the whole grid.
 scatree_test(test_tiled_mesh meshing/test_tiled_mesh.cpp)
 target_link_libraries(test_tiled_mesh PRIVATE scatree_meshing scatree_tubes scatree_sca scatree_skeleton scatree_volume TBB::tbb)

@@ -38,7 +38,8 @@ NodeSpec declare_convert_vdb() {
       .param(param::integer("min_piece_faces", 16, "with cleanup: pieces with fewer faces are dropped (the largest piece stays)")
                  .at_least(0).at_most(1000000000))
       .param(param::integer("tile_size", 256,
-                            "voxels a side of the tiles the surface is meshed in, a multiple of 8: smaller tiles hold "
+                            "voxels a side of the tiles the surface is meshed in (rounded up to a multiple of 8, OpenVDB's "
+                            "leaf): smaller tiles hold "
                             "less memory at once, and cost more time and (decimated) more faces along their seams; "
                             "the surface is the same")
                  .at_least(32).at_most(65536))
@@ -47,10 +48,7 @@ NodeSpec declare_convert_vdb() {
         s.meshing.isovalue = c.number("isovalue");
         s.meshing.adaptivity = c.number("adaptivity");
         s.meshing.relax = static_cast<int>(c.integer("relax"));
-        s.tile_voxels = static_cast<int>(c.integer("tile_size"));
-        if (s.tile_voxels % 8 != 0) {
-          c.fail("tile_size must be a multiple of 8 (OpenVDB's leaf), not " + std::to_string(s.tile_voxels), "tile_size");
-        }
+        s.tile_voxels = static_cast<int>((c.integer("tile_size") + 7) / 8 * 8);
         s.cleanup = c.flag("cleanup");
         s.min_piece_faces = static_cast<std::size_t>(c.integer("min_piece_faces"));
         s.max_faces = static_cast<std::size_t>(c.integer("decimate_faces"));

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/parallel_for.h>
 
@@ -99,26 +98,36 @@ std::vector<SurfaceTile> surface_tiles(const LevelSet& level_set, int tile_voxel
       crossings[l] = count;
     }
   });
-  std::map<TileCoord, std::uint64_t> edges;
+  // (z, y, x, crossings) for each leaf's own cube, and for the cubes within two voxels of it with
+  // none: sorted and summed, the cubes in z, y, x order.
+  std::vector<std::pair<TileCoord, std::uint64_t>> entries;
+  entries.reserve(leaves.size() + leaves.size() / 8);
   for (std::size_t l = 0; l < leaves.size(); ++l) {
     const openvdb::Coord o = leaves[l]->origin();
-    // The cubes within two voxels of the leaf: a polygon's centroid is within a voxel and a half
-    // of a voxel the surface crosses.
+    // A polygon's centroid is within a voxel and a half of a voxel the surface crosses.
     TileCoord first{}, last{};
     for (int axis = 0; axis < 3; ++axis) {
       first[axis] = tile_of(o[axis] - 2);
       last[axis] = tile_of(o[axis] + static_cast<int>(Leaf::DIM) + 1);
     }
+    const TileCoord own{tile_of(o[2]), tile_of(o[1]), tile_of(o[0])};
+    entries.push_back({own, crossings[l]});
+    if (first == last) continue;  // well inside its own cube
     for (int z = first[2]; z <= last[2]; ++z) {
       for (int y = first[1]; y <= last[1]; ++y) {
-        for (int x = first[0]; x <= last[0]; ++x) edges[{z, y, x}];
+        for (int x = first[0]; x <= last[0]; ++x) {
+          if (TileCoord{z, y, x} != own) entries.push_back({{z, y, x}, 0});
+        }
       }
     }
-    edges[{tile_of(o[2]), tile_of(o[1]), tile_of(o[0])}] += crossings[l];
   }
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<SurfaceTile> tiles;
-  tiles.reserve(edges.size());
-  for (const auto& [zyx, count] : edges) tiles.push_back({{zyx[2], zyx[1], zyx[0]}, count});
+  for (const auto& [zyx, count] : entries) {
+    const TileCoord tile{zyx[2], zyx[1], zyx[0]};
+    if (tiles.empty() || tiles.back().tile != tile) tiles.push_back({tile, 0});
+    tiles.back().crossing_edges += count;
+  }
   return tiles;
 }
 

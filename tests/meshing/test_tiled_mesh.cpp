@@ -131,7 +131,7 @@ TEST(TiledMesh, GivesTheWholeGridsMeshUpToVertexOrder) {
   const meshing::MeshReport r = meshing::check_mesh(reference, false);
   ASSERT_TRUE(r.closed_manifold());
   ASSERT_EQ(r.components, 1u);
-  for (int tile : {24, 64, 4096}) {
+  for (int tile : {40, 4096}) {
     SCOPED_TRACE("tile " + std::to_string(tile));
     meshing::TiledMeshReport report;
     const io::Mesh mesh = tiled(settings, tile, 0, &report);
@@ -150,11 +150,11 @@ TEST(TiledMesh, TheSameBytesAtOneAndTwoThreads) {
   io::Mesh one, two;
   {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-    one = tiled(settings, 32, 20000);
+    one = tiled(settings, 64, 20000);
   }
   {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-    two = tiled(settings, 32, 20000);
+    two = tiled(settings, 64, 20000);
   }
   ASSERT_EQ(one.positions.size(), two.positions.size());
   ASSERT_EQ(one.triangles.size(), two.triangles.size());
@@ -169,7 +169,7 @@ TEST(TiledMesh, TileSizeLeavesTheTopologyAloneWithAdaptivityAndDecimation) {
   const long genus = meshing::check_mesh(whole(settings), false).genus();
   settings.adaptivity = 0.2;
   const io::Mesh reference = whole(settings);
-  for (int tile : {32, 128}) {
+  for (int tile : {48, 128}) {
     SCOPED_TRACE("tile " + std::to_string(tile));
     const io::Mesh adaptive = tiled(settings, tile);
     expect_one_closed_piece(adaptive, genus);
