@@ -53,6 +53,21 @@ Hash128 Hasher::digest() const {
   return {h.high64, h.low64};
 }
 
+struct ByteStreamHash::State {
+  XXH3_state_t* xxh = XXH3_createState();
+  ~State() { XXH3_freeState(xxh); }
+};
+
+ByteStreamHash::ByteStreamHash() : state_(std::make_unique<State>()) { XXH3_128bits_reset(state_->xxh); }
+ByteStreamHash::~ByteStreamHash() = default;
+
+void ByteStreamHash::update(const char* bytes, std::size_t size) { XXH3_128bits_update(state_->xxh, bytes, size); }
+
+Hash128 ByteStreamHash::digest() const {
+  const XXH128_hash_t h = XXH3_128bits_digest(state_->xxh);
+  return {h.high64, h.low64};
+}
+
 Hash128 hash_bytes(std::string_view bytes) {
   const XXH128_hash_t h = XXH3_128bits(bytes.data(), bytes.size());
   return {h.high64, h.low64};

@@ -1,6 +1,7 @@
 // Content hashes (XXH3, 128 bits) for cache keys: stable across runs, machines and thread counts.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -37,6 +38,22 @@ class Hasher {
 
  private:
   void add_raw(std::uint64_t value);
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// hash_bytes of all the bytes given to update(), given in pieces: for data too large to hold twice.
+class ByteStreamHash {
+ public:
+  ByteStreamHash();
+  ~ByteStreamHash();
+  ByteStreamHash(const ByteStreamHash&) = delete;
+  ByteStreamHash& operator=(const ByteStreamHash&) = delete;
+
+  void update(const char* bytes, std::size_t size);
+  Hash128 digest() const;
+
+ private:
   struct State;
   std::unique_ptr<State> state_;
 };

@@ -588,7 +588,9 @@ std::size_t chunk_faces_for(double ratio) {
 
 }  // namespace
 
-io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces, bool quiet, const std::vector<char>* keep_around) {
+io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces, const DecimateOptions& options) {
+  const bool quiet = options.quiet;
+  const std::vector<char>* keep_around = options.keep_around;
   if (mesh.triangles.size() <= max_faces) {
     io::Mesh copy = mesh;
     copy.normals.clear();

@@ -20,12 +20,16 @@ namespace scatree::meshing {
 // Progress is shown for long runs. Normals, UVs and colours are dropped when faces are removed:
 // the caller recomputes them. A mesh already within the budget comes back unchanged, less its
 // normals.
-// `quiet` leaves out the progress bar and the warning, for a caller that decimates many pieces and
-// reports for them all (meshing/tiled_mesh.h). `keep_around`, when given, flags vertices (one flag
-// a vertex) whose faces are kept as they are: no new edge then reaches them, so a piece that meets
-// other pieces at those vertices can be decimated apart from them and still fit them.
-io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces, bool quiet = false,
-                  const std::vector<char>* keep_around = nullptr);
+struct DecimateOptions {
+  // No progress bar and no warning, for a caller that decimates many pieces and reports for them
+  // all (meshing/tiled_mesh.h).
+  bool quiet = false;
+  // One flag a vertex: the faces round the flagged vertices are kept as they are. No new edge then
+  // reaches them, so a piece that meets other pieces at those vertices can be decimated apart from
+  // them and still fit them.
+  const std::vector<char>* keep_around = nullptr;
+};
+io::Mesh decimate(const io::Mesh& mesh, std::size_t max_faces, const DecimateOptions& options = {});
 
 // The reference decimation: CGAL's edge collapse with Lindstrom-Turk cost and placement (vertices
 // move to minimise the change in volume and shape), refusing collapses that flip a face. About 20

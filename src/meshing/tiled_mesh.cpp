@@ -175,7 +175,10 @@ TileResult mesh_one_tile(const volume::LevelSet& level_set, const volume::Surfac
   // collapse here can meet one in the next tile (two tiles joining the same two seam vertices
   // would pinch the surface). Seam vertices keep their positions, and are found again by them.
   if (budget > 0 && own.triangles.size() > budget) {
-    io::Mesh decimated = decimate(own, budget, true, &on_seam);
+    DecimateOptions options;
+    options.quiet = true;
+    options.keep_around = &on_seam;
+    io::Mesh decimated = decimate(own, budget, options);
     std::unordered_map<PositionBits, std::uint32_t, PositionBitsHash> at;
     at.reserve(decimated.positions.size());
     for (std::uint32_t v = 0; v < decimated.positions.size(); ++v) at.emplace(position_bits(decimated.positions[v]), v);

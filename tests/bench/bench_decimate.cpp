@@ -78,6 +78,19 @@ void BM_DecimateMeshoptimizerPreview(benchmark::State& state) {
   for (auto _ : state) g_results["meshoptimizer preview"] = meshing::decimate(input, kPreviewBudget);
 }
 
+// The cost of the ratio: the default tree to a given per cent of its faces (a hero tree's tiles go
+// to a tenth and less). Below about a sixth the tree cannot go without tearing its twigs, and decimate
+// spends many times longer trying.
+void BM_DecimateToPercent(benchmark::State& state) {
+  const io::Mesh& full = default_tree();
+  const std::size_t budget = full.triangles.size() * static_cast<std::size_t>(state.range(0)) / 100;
+  std::size_t faces = 0;
+  for (auto _ : state) faces = meshing::decimate(full, budget).triangles.size();
+  state.counters["faces_in"] = static_cast<double>(full.triangles.size());
+  state.counters["faces_out"] = static_cast<double>(faces);
+  state.counters["budget"] = static_cast<double>(budget);
+}
+
 void BM_DecimateCgalEdgeCollapse(benchmark::State& state) {
   const io::Mesh& full = default_tree();
   for (auto _ : state) g_results["CGAL edge collapse"] = meshing::decimate_edge_collapse(full, kBudget);
@@ -124,6 +137,7 @@ double max_distance(const Surface& from, const Surface& to) {
 // CPU is that of every thread: the machine is shared, and the wall time depends on its load.
 BENCHMARK(BM_DecimateMeshoptimizer)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->Iterations(1);
 BENCHMARK(BM_DecimateMeshoptimizerPreview)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->Iterations(1);
+BENCHMARK(BM_DecimateToPercent)->Arg(50)->Arg(25)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->Iterations(1);
 BENCHMARK(BM_DecimateCgalEdgeCollapse)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 int main(int argc, char** argv) {

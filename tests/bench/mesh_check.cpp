@@ -3,6 +3,10 @@
 //   bench_mesh_check FILE
 #include <cstdio>
 #include <exception>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <string>
 
 #include "io/mesh_files.h"
 #include "meshing/mesh_checks.h"
@@ -13,7 +17,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const scatree::io::Mesh mesh = scatree::io::read_mesh_file(argv[1]);
+    // Read whole, past the 1 GiB scatree takes as input: a hero tree's mesh is larger.
+    const auto format = scatree::io::mesh_format_for(argv[1]);
+    if (!format) throw std::runtime_error("not a mesh file: " + std::string(argv[1]));
+    std::ifstream in(argv[1], std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw std::runtime_error("cannot read " + std::string(argv[1]));
+    const scatree::io::Mesh mesh = scatree::io::read_mesh_bytes(bytes, *format, argv[1]);
     const scatree::meshing::MeshReport r = scatree::meshing::check_mesh(mesh, false);
     std::printf(
         "{\"vertices\": %zu, \"faces\": %zu, \"boundary_edges\": %zu, \"non_manifold_edges\": %zu, "

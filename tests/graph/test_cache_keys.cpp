@@ -347,7 +347,9 @@ TEST_F(CacheKeys, DeclaredContextMatchesWhatChangesTheCookedBytes) {
       EXPECT_TRUE(seeded) << name << " (" << node.type << ") changes with its name, but no node declares kUsesName";
       some_name_matters = true;
     }
-    if (!framed) EXPECT_EQ(bytes, a2.at(name)) << name << " (" << node.type << ") changes with the frame";
+    if (!framed) {
+      EXPECT_EQ(bytes, a2.at(name)) << name << " (" << node.type << ") changes with the frame";
+    }
   }
   EXPECT_TRUE(some_name_matters);
   EXPECT_NE(a.at("tree"), b.at("tree"));
