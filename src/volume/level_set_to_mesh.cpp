@@ -148,7 +148,12 @@ TilePatch mesh_tile(const LevelSet& level_set, const TileCoord& tile, int tile_v
     openvdb::tree::ValueAccessor<const openvdb::FloatTree> from(grid->tree());
     openvdb::tree::ValueAccessor<openvdb::FloatTree> to(sub->tree());
     const float background = grid->background();
-    const openvdb::Coord first = lo - openvdb::Coord(copy), end = hi + openvdb::Coord(copy);
+    // Within the leaves' bounds: inside is enclosed by leaves, and outside them is background, so
+    // a tile far larger than the grid costs no more than the grid.
+    openvdb::CoordBBox leaves;
+    if (!grid->tree().evalLeafBoundingBox(leaves)) return {};
+    const openvdb::Coord first = openvdb::Coord::maxComponent(lo - openvdb::Coord(copy), leaves.min());
+    const openvdb::Coord end = openvdb::Coord::minComponent(hi + openvdb::Coord(copy), leaves.max() + openvdb::Coord(1));
     for (int z = first.z(); z < end.z(); z += 8) {
       for (int y = first.y(); y < end.y(); y += 8) {
         for (int x = first.x(); x < end.x(); x += 8) {
