@@ -1,5 +1,8 @@
 #include "meshing/tiled_mesh.h"
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
@@ -248,6 +251,14 @@ class Stitcher {
   std::unordered_map<SeamKey, std::uint32_t, SeamKeyHash> seam_;
 };
 
+// Gives the memory a finished tile freed back to the system: glibc keeps it in its arenas, one a
+// thread, and a hero tree's tiles would hold gigabytes that way.
+void release_free_memory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
 io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume::SurfaceTile>& tiles,
                     const TiledMeshing& settings, bool drop_pieces, TiledMeshReport& report) {
   std::uint64_t crossings = 0;
@@ -258,6 +269,16 @@ io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume:
     return static_cast<std::size_t>(static_cast<long double>(settings.max_faces) * t.crossing_edges / crossings);
   };
   io::Mesh out;
+  // Reserved once for the most the tiles can give (two faces to a crossed edge, a vertex to two
+  // faces and a little): growing by doubling would copy the result and hold up to twice it, and
+  // pages reserved but never written cost no memory.
+  {
+    const std::uint64_t most = 2 * crossings + crossings / 50 + 1024;
+    const std::uint64_t faces = settings.max_faces > 0 ? std::min<std::uint64_t>(most, settings.max_faces + settings.max_faces / 10 + 1024) : most;
+    out.triangles.reserve(static_cast<std::size_t>(faces));
+    out.positions.reserve(static_cast<std::size_t>(faces / 2 + faces / 20 + 1024));
+    out.normals.reserve(out.positions.capacity());
+  }
   Stitcher stitcher(out);
   Progress progress("mesh", tiles.size());
   std::size_t next = 0, stitched = 0;
@@ -286,6 +307,7 @@ io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume:
             report.removed_pieces += r.removed_pieces;
             report.separated_vertices += r.separated_vertices;
             stitcher.add(r);
+            release_free_memory();
             progress.update(++stitched, std::to_string(out.triangles.size()) + " faces");
           }));
   progress.finish(std::to_string(out.triangles.size()) + " faces");
