@@ -14,6 +14,7 @@
 #include "meshing/mesh_checks.h"
 #include "skeleton/skeleton.h"
 #include "tubes/tubes.h"
+#include "volume/level_set_grid.h"
 #include "volume/level_set_to_mesh.h"
 #include "volume/shapes.h"
 
@@ -158,6 +159,68 @@ TEST(Tubes, TheTreeMeshIsClosedOneOutwardPieceNearTheExactSurface) {
   std::size_t agree = 0;
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) agree += (Vec3d(mesh.normals[i]) ^ face_normals[i].normalized()) > 0.8;
   EXPECT_GT(agree, mesh.positions.size() * 99 / 100);
+}
+
+TEST(Tubes, EveryBandVoxelHoldsTheFieldOfAllConesAndForksAndNoOtherIs) {
+  // The voxelizer visits only the columns and rows its scanlines allow; here every voxel of the
+  // box is checked against the field taken over every cone and every pair meeting at a fork:
+  // active exactly where |field| < background, with the field's value rounded to float.
+  const skeleton::Skeleton tree = small_tree();
+  std::vector<int> children(tree.size(), 0);
+  for (std::int32_t p : tree.parent) {
+    if (p >= 0) children[static_cast<std::size_t>(p)]++;
+  }
+  for (const auto& [half_width, fillet] : std::vector<std::pair<int, double>>{{3, 0.0}, {1, 0.0}, {2, 0.012}, {3, 0.02}}) {
+    SCOPED_TRACE("half width " + std::to_string(half_width) + ", fillet " + std::to_string(fillet));
+    tubes::TubeSettings settings;
+    settings.grid.voxel_size = 0.008;
+    settings.grid.half_width = half_width;
+    settings.fillet = fillet;
+    const double vs = settings.grid.voxel_size, background = static_cast<float>(half_width * vs);
+    const auto grid = volume::grid_of(tubes::skeleton_to_level_set(tree, settings));
+    auto distance = [&](std::size_t i, const Vec3d& p) {
+      const std::size_t q = tree.parent[i] < 0 ? i : static_cast<std::size_t>(tree.parent[i]);
+      return tubes::round_cone_distance(p, tree.positions[q], tree.positions[i], tree.radius[q], tree.radius[i]);
+    };
+    auto blend = [&](std::size_t i, std::size_t j) {
+      const std::int32_t pi = tree.parent[i], pj = tree.parent[j];
+      if (pj == static_cast<std::int32_t>(i)) return children[i] > 1;
+      if (pi == static_cast<std::int32_t>(j)) return children[j] > 1;
+      return pi >= 0 && pi == pj;
+    };
+    Vec3d lo(1e30), hi(-1e30);
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+      const Vec3d& p = tree.positions[i];
+      lo = Vec3d(std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z));
+      hi = Vec3d(std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z));
+    }
+    const double margin = *std::max_element(tree.radius.begin(), tree.radius.end()) + background + fillet + vs;
+    auto acc = grid->getConstAccessor();
+    std::size_t band = 0, wrong = 0;
+    std::vector<double> d(tree.size());
+    for (int x = static_cast<int>(std::floor((lo.x - margin) / vs)); x <= static_cast<int>(std::ceil((hi.x + margin) / vs)); ++x)
+      for (int y = static_cast<int>(std::floor((lo.y - margin) / vs)); y <= static_cast<int>(std::ceil((hi.y + margin) / vs)); ++y)
+        for (int z = static_cast<int>(std::floor((lo.z - margin) / vs)); z <= static_cast<int>(std::ceil((hi.z + margin) / vs)); ++z) {
+          const Vec3d p(x * vs, y * vs, z * vs);
+          double field = std::numeric_limits<double>::infinity();
+          for (std::size_t i = 0; i < tree.size(); ++i) field = std::min(field, d[i] = distance(i, p));
+          if (fillet > 0) {
+            for (std::size_t i = 0; i < tree.size(); ++i)
+              for (std::size_t j = i + 1; j < tree.size(); ++j) {
+                if (!blend(i, j)) continue;
+                const double h = std::max(fillet - std::fabs(d[i] - d[j]), 0.0) / fillet;
+                field = std::min(field, std::min(d[i], d[j]) - h * h * fillet * 0.25);
+              }
+          }
+          const openvdb::Coord ijk(x, y, z);
+          const bool in_band = std::fabs(field) < background;
+          band += in_band;
+          wrong += acc.isValueOn(ijk) != in_band || (in_band && acc.getValue(ijk) != static_cast<float>(field));
+        }
+    EXPECT_GT(band, 2000u);
+    EXPECT_EQ(wrong, 0u) << "of " << band << " band voxels";
+    EXPECT_EQ(grid->activeVoxelCount(), band);
+  }
 }
 
 TEST(Tubes, ThinTwigsAreClampedNotLost) {
