@@ -6,6 +6,7 @@
 #include "render/preview.h"
 #include "sca/growth.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 
 using namespace scatree;
 
@@ -14,15 +15,12 @@ namespace {
 const skeleton::Skeleton& tree() {
   static const skeleton::Skeleton s = [] {
     const io::PointCloud points = test::ball_points(25000, Vec3d(0, 1.5, 0), 1.0, 3, 0.2f, 0.02f);
-    sca::GrowthInput input;
-    input.points = &points;
-    input.roots = {Vec3d(0, 0, 0)};
     sca::GrowthSettings settings;
     settings.segment_length = 0.01;
     settings.trunk = true;
     skeleton::PipeSettings pipe;
     pipe.tip_radius = 0.002;
-    return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+    return skeleton::pipe_radii(test::grow_from(points, Vec3d(0, 0, 0), settings), pipe);
   }();
   return s;
 }

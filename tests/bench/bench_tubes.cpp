@@ -29,6 +29,7 @@
 #include "volume/level_set_grid.h"
 #include "volume/level_set_to_mesh.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 
 using namespace scatree;
 
@@ -39,15 +40,12 @@ constexpr double kVoxel = 0.00125;
 const skeleton::Skeleton& tree() {
   static const skeleton::Skeleton s = [] {
     const io::PointCloud points = test::ball_points(2000, Vec3d(0, 0, 1.5), 1.0, 1, 0.3f, 0.04f);
-    sca::GrowthInput input;
-    input.points = &points;
-    input.roots = {Vec3d(0, 0, 0.4)};
     sca::GrowthSettings settings;
     settings.segment_length = 0.02;
     skeleton::PipeSettings pipe;
     pipe.tip_radius = 0.002;
     pipe.exponent = 2.5;
-    return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+    return skeleton::pipe_radii(test::grow_from(points, Vec3d(0, 0, 0.4), settings), pipe);
   }();
   return s;
 }
@@ -140,9 +138,6 @@ void quality(const char* name, const io::Mesh& mesh, std::uint64_t active) {
 // bench_growth's 1M workload with pipe_radii's default exponent.
 skeleton::Skeleton hero_tree() {
   const io::PointCloud points = test::ball_points(1'000'000, Vec3d(0, 0, 1.5), 1.0, 1, 0.1f, 0.02f);
-  sca::GrowthInput input;
-  input.points = &points;
-  input.roots = {Vec3d(0, 0, 0.45)};
   sca::GrowthSettings settings;
   settings.segment_length = 0.01;
   settings.influence_radius = 0.1;
@@ -150,7 +145,7 @@ skeleton::Skeleton hero_tree() {
   settings.max_iterations = 100000;
   skeleton::PipeSettings pipe;
   pipe.tip_radius = 0.002;
-  return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+  return skeleton::pipe_radii(test::grow_from(points, Vec3d(0, 0, 0.45), settings), pipe);
 }
 
 void budget(const skeleton::Skeleton& s, double voxel, double fillet) {

@@ -25,6 +25,7 @@
 #include "volume/primitives.h"
 #include "volume/shapes.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 
 using namespace scatree;
 
@@ -83,9 +84,6 @@ constexpr double kTreeVoxel = 0.004;
 const io::Mesh& tree_mesh() {
   static const io::Mesh mesh = [] {
     const io::PointCloud points = test::ball_points(800, Vec3d(0, 1.6, 0), 0.7, 11, 0.3f, 0.08f, 0.0f, "crown");
-    sca::GrowthInput input;
-    input.points = &points;
-    input.roots = {Vec3d(0, 0, 0)};
     sca::GrowthSettings s;
     s.segment_length = 0.03;
     s.trunk = true;
@@ -93,7 +91,7 @@ const io::Mesh& tree_mesh() {
     skeleton::PipeSettings pipe;
     pipe.tip_radius = 0.006;
     pipe.exponent = 2.5;
-    const skeleton::Skeleton tree = skeleton::pipe_radii(skeleton::smooth(sca::grow(input, s), 3, 0.5), pipe);
+    const skeleton::Skeleton tree = skeleton::pipe_radii(skeleton::smooth(test::grow_from(points, Vec3d(0, 0, 0), s), 3, 0.5), pipe);
     tubes::TubeSettings settings;
     settings.grid.voxel_size = kTreeVoxel;
     volume::MeshingSettings meshing;

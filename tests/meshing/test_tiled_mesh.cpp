@@ -18,6 +18,7 @@
 #include "sca/growth.h"
 #include "skeleton/skeleton.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 #include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
 
@@ -31,16 +32,13 @@ constexpr double kVoxel = 0.004;
 const volume::LevelSet& tree_level_set() {
   static const volume::LevelSet level_set = [] {
     const io::PointCloud points = test::ball_points(600, Vec3d(0, 1.2, 0), 0.5, 7, 0.3f, 0.08f, 0.0f, "crown");
-    sca::GrowthInput input;
-    input.points = &points;
-    input.roots = {Vec3d(0, 0, 0)};
     sca::GrowthSettings s;
     s.segment_length = 0.03;
     s.trunk = true;
     skeleton::PipeSettings pipe;
     pipe.tip_radius = 0.006;
     pipe.exponent = 2.5;
-    const skeleton::Skeleton tree = skeleton::pipe_radii(sca::grow(input, s), pipe);
+    const skeleton::Skeleton tree = skeleton::pipe_radii(test::grow_from(points, Vec3d(0, 0, 0), s), pipe);
     tubes::TubeSettings settings;
     settings.grid.voxel_size = kVoxel;
     return tubes::skeleton_to_level_set(tree, settings);

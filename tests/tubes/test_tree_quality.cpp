@@ -16,6 +16,7 @@
 #include "volume/level_set_to_mesh.h"
 #include "volume/shapes.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 
 using namespace scatree;
 
@@ -25,14 +26,11 @@ constexpr double kVoxel = 0.0025;
 
 skeleton::Skeleton grown_tree() {
   const io::PointCloud points = test::ball_points(1500, Vec3d(0, 1.6, 0), 0.7, 11, 0.3f, 0.08f, 0.0f, "crown");
-  sca::GrowthInput input;
-  input.points = &points;
-  input.roots = {Vec3d(0, 0, 0)};
   sca::GrowthSettings s;
   s.segment_length = 0.03;
   s.trunk = true;
   s.bias = Vec3d(0, 0.1, 0);
-  skeleton::Skeleton tree = skeleton::smooth(sca::grow(input, s), 3, 0.5);
+  skeleton::Skeleton tree = skeleton::smooth(test::grow_from(points, Vec3d(0, 0, 0), s), 3, 0.5);
   skeleton::PipeSettings pipe;
   pipe.tip_radius = 0.004;
   pipe.exponent = 2.5;

@@ -15,6 +15,7 @@
 #include "tubes/tubes.h"
 #include "tubes/voxel_bound.h"
 #include "support/ball_points.h"
+#include "support/grow_from.h"
 
 using namespace scatree;
 
@@ -66,15 +67,12 @@ skeleton::Skeleton random_skeleton(RandomStream& r, double voxel) {
 // A grown tree: the workload of bench_tubes, a quarter of the points.
 skeleton::Skeleton grown_tree() {
   const io::PointCloud points = test::ball_points(500, Vec3d(0, 0, 1.5), 1.0, 1, 0.3f, 0.04f);
-  sca::GrowthInput input;
-  input.points = &points;
-  input.roots = {Vec3d(0, 0, 0.4)};
   sca::GrowthSettings settings;
   settings.segment_length = 0.02;
   skeleton::PipeSettings pipe;
   pipe.tip_radius = 0.002;
   pipe.exponent = 2.5;
-  return skeleton::pipe_radii(sca::grow(input, settings), pipe);
+  return skeleton::pipe_radii(test::grow_from(points, Vec3d(0, 0, 0.4), settings), pipe);
 }
 
 }  // namespace
