@@ -16,6 +16,19 @@ std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t v) {
 
 }  // namespace
 
+std::vector<std::uint32_t> pieces_of(const io::Mesh& mesh) {
+  std::vector<std::uint32_t> parent(mesh.positions.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (const auto& t : mesh.triangles) {
+    for (int k = 1; k < 3; ++k) {
+      const std::uint32_t a = find(parent, t[0]), b = find(parent, t[k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  for (std::uint32_t v = 0; v < parent.size(); ++v) parent[v] = find(parent, v);
+  return parent;
+}
+
 CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
   CleanupReport report;
   drop_small_pieces(mesh, min_component_faces, report);
@@ -27,17 +40,9 @@ void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupR
   const std::size_t n = mesh.positions.size();
   if (n == 0) return;
 
-  // Pieces by shared vertex.
-  std::vector<std::uint32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (const auto& t : mesh.triangles) {
-    for (int k = 1; k < 3; ++k) {
-      const std::uint32_t a = find(parent, t[0]), b = find(parent, t[k]);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-  }
+  const std::vector<std::uint32_t> piece = pieces_of(mesh);
   std::vector<std::size_t> faces_of(n, 0);
-  for (const auto& t : mesh.triangles) faces_of[find(parent, t[0])]++;
+  for (const auto& t : mesh.triangles) faces_of[piece[t[0]]]++;
   const std::size_t largest = static_cast<std::size_t>(std::max_element(faces_of.begin(), faces_of.end()) - faces_of.begin());
   std::vector<char> keep_root(n, 0);
   for (std::size_t r = 0; r < n; ++r) {
@@ -53,7 +58,7 @@ void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupR
     std::vector<std::uint32_t> remap(n, UINT32_MAX);
     io::Mesh kept;
     for (std::size_t v = 0; v < n; ++v) {
-      if (!keep_root[find(parent, static_cast<std::uint32_t>(v))]) continue;
+      if (!keep_root[piece[v]]) continue;
       remap[v] = static_cast<std::uint32_t>(kept.positions.size());
       kept.positions.push_back(mesh.positions[v]);
       if (!mesh.normals.empty()) kept.normals.push_back(mesh.normals[v]);

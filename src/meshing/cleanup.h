@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "io/mesh.h"
 
@@ -20,6 +22,9 @@ struct CleanupReport {
 //   edges and its sheets meet. Each vertex of such a group is moved 1% of the way towards the
 //   centroid of its own neighbours, which parts the sheets by far less than a voxel.
 CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces);
+
+// Each vertex's piece (faces joined by shared vertices), named by its lowest-numbered vertex.
+std::vector<std::uint32_t> pieces_of(const io::Mesh& mesh);
 
 // The two halves of clean_up, for meshes made piece by piece (meshing/tiled_mesh.h).
 void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report);

@@ -7,8 +7,6 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <atomic>
-#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <numeric>
@@ -58,11 +56,6 @@ struct PositionBitsHash {
   std::size_t operator()(const PositionBits& p) const { return SeamKeyHash()({p.x, p.y, p.z, 0}); }
 };
 
-std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
-
 struct TileResult {
   io::Mesh mesh;                                        // the tile's own faces, with normals
   std::vector<std::pair<std::uint32_t, SeamKey>> seam;  // its vertices other tiles share
@@ -76,19 +69,12 @@ struct TileResult {
 // whole pieces of the final mesh, and clean_up would drop them too. Returns how many went.
 std::size_t drop_inner_pieces(io::Mesh& mesh, const std::vector<char>& on_seam, std::size_t min_faces) {
   const std::size_t n = mesh.positions.size();
-  std::vector<std::uint32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (const auto& t : mesh.triangles) {
-    for (int k = 1; k < 3; ++k) {
-      const std::uint32_t a = find(parent, t[0]), b = find(parent, t[k]);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-  }
+  const std::vector<std::uint32_t> piece = pieces_of(mesh);
   std::vector<std::size_t> faces(n, 0);
   std::vector<char> touches_seam(n, 0);
-  for (const auto& t : mesh.triangles) faces[find(parent, t[0])]++;
+  for (const auto& t : mesh.triangles) faces[piece[t[0]]]++;
   for (std::uint32_t v = 0; v < n; ++v) {
-    if (on_seam[v]) touches_seam[find(parent, v)] = 1;
+    if (on_seam[v]) touches_seam[piece[v]] = 1;
   }
   std::size_t dropped = 0;
   std::vector<char> drop(n, 0);
@@ -99,7 +85,7 @@ std::size_t drop_inner_pieces(io::Mesh& mesh, const std::vector<char>& on_seam, 
   std::vector<io::Triangle> kept;
   kept.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles) {
-    if (!drop[find(parent, t[0])]) kept.push_back(t);
+    if (!drop[piece[t[0]]]) kept.push_back(t);
   }
   mesh.triangles = std::move(kept);
   return dropped;
