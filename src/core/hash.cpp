@@ -10,9 +10,9 @@
 
 namespace scatree {
 
+// Hasher is a ByteStreamHash of its length-prefixed pieces.
 struct Hasher::State {
-  XXH3_state_t* xxh = XXH3_createState();
-  ~State() { XXH3_freeState(xxh); }
+  ByteStreamHash bytes;
 };
 
 std::string Hash128::hex() const {
@@ -22,12 +22,12 @@ std::string Hash128::hex() const {
   return text;
 }
 
-Hasher::Hasher() : state_(std::make_unique<State>()) { XXH3_128bits_reset(state_->xxh); }
+Hasher::Hasher() : state_(std::make_unique<State>()) {}
 Hasher::~Hasher() = default;
 
 Hasher& Hasher::add(std::string_view bytes) {
   add_raw(bytes.size());
-  XXH3_128bits_update(state_->xxh, bytes.data(), bytes.size());
+  state_->bytes.update(bytes.data(), bytes.size());
   return *this;
 }
 
@@ -43,15 +43,12 @@ Hasher& Hasher::add(const Hash128& value) {
 }
 
 void Hasher::add_raw(std::uint64_t value) {
-  unsigned char bytes[8];
-  for (int i = 0; i < 8; ++i) bytes[i] = static_cast<unsigned char>(value >> (8 * i));
-  XXH3_128bits_update(state_->xxh, bytes, sizeof(bytes));
+  char bytes[8];
+  for (int i = 0; i < 8; ++i) bytes[i] = static_cast<char>(static_cast<unsigned char>(value >> (8 * i)));
+  state_->bytes.update(bytes, sizeof(bytes));
 }
 
-Hash128 Hasher::digest() const {
-  const XXH128_hash_t h = XXH3_128bits_digest(state_->xxh);
-  return {h.high64, h.low64};
-}
+Hash128 Hasher::digest() const { return state_->bytes.digest(); }
 
 struct ByteStreamHash::State {
   XXH3_state_t* xxh = XXH3_createState();
