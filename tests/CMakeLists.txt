@@ -31,8 +31,8 @@ target_link_libraries(test_graph PRIVATE scatree_nodes scatree_graph)
 scatree_test(test_cli cli/test_cli.cpp cli/test_outputs.cpp cli/test_exports.cpp cli/test_attraction.cpp cli/test_growth_graph.cpp cli/test_hardening.cpp)
 target_link_libraries(test_cli PRIVATE OpenVDB::openvdb scatree_io)
 
-scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp volume/test_level_set_io.cpp volume/test_winding.cpp)
-target_link_libraries(test_volume PRIVATE scatree_volume scatree_sampling scatree_meshing TBB::tbb)
+scatree_test(test_volume volume/test_volume.cpp volume/test_scatter.cpp volume/test_level_set_io.cpp volume/test_winding.cpp volume/test_triangle_band.cpp)
+target_link_libraries(test_volume PRIVATE scatree_volume scatree_sampling scatree_meshing OpenVDB::openvdb TBB::tbb)
 
 # Benchmarks: built with the tests, run by tools/bench (never by ctest).
 find_package(benchmark REQUIRED)

@@ -15,6 +15,7 @@ NodeSpec declare_vdb_from_polygons() {
                 "around the surface.");
   spec.input("mesh", {DataKind::kMesh}, "the mesh to voxelize")
       .outputs(DataKind::kLevelSet)
+      .revision(2)  // 2: the solid's band holds exact distances of its own (triangle_band.h), not OpenVDB's
       .param(param::choice("mode", "solid", {"solid", "shell"}, "the enclosed solid, or a shell around the surface"))
       .param(param::number("thickness", 0.1, "shell mode: thickness of the shell around the surface")
                  .above(0).at_most(1e3).in("world units"))

@@ -5,16 +5,22 @@
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "volume/level_set_grid.h"
+#include "volume/triangle_band.h"
 #include "volume/winding.h"
 
 namespace scatree::volume {
 namespace {
+
+constexpr int kWidestExactBand = 4;  // voxels
 
 openvdb::FloatGrid::Ptr unsigned_distance(const io::Mesh& mesh, const openvdb::math::Transform& xform, float band) {
   std::vector<openvdb::Vec3s> points(mesh.positions.size());
@@ -90,8 +96,11 @@ LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& set
     }
     return votes.inside(box.index(ijk[0], ijk[1], ijk[2]));
   };
-  // The band: distances to the mesh, signed by the vote.
-  auto grid = unsigned_distance(mesh, *xform, static_cast<float>(hw));
+  // The band: distances to the mesh, signed by the vote. Ours, exact, for the usual thin bands;
+  // OpenVDB's flood outward from the triangles for wide ones, where a triangle's grown box holds
+  // (2 half_width)^3 voxels (triangle_band.h).
+  auto grid = hw <= kWidestExactBand ? triangle_band_distance(mesh, vs, static_cast<float>(hw))
+                                     : unsigned_distance(mesh, *xform, static_cast<float>(hw));
   grid->setTransform(xform);
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
   {
@@ -105,19 +114,35 @@ LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& set
   }
   openvdb::tools::changeBackground(grid->tree(), background);
   // Where the vote's boundary runs with no triangle near (across a hole), the band follows it.
-  const float half_voxel = static_cast<float>(0.5 * vs);
-  auto accessor = grid->getAccessor();
-  for (std::int64_t k = box.origin[2]; k < box.origin[2] + box.size[2]; ++k) {
-    throw_if_interrupted();
-    for (std::int64_t j = box.origin[1]; j < box.origin[1] + box.size[1]; ++j) {
-      for (std::int64_t i = box.origin[0]; i < box.origin[0] + box.size[0]; ++i) {
-        const openvdb::Coord c(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k));
-        const bool in = inside_at(c);
-        const bool boundary = in != inside_at(c.offsetBy(1, 0, 0)) || in != inside_at(c.offsetBy(-1, 0, 0)) ||
-                              in != inside_at(c.offsetBy(0, 1, 0)) || in != inside_at(c.offsetBy(0, -1, 0)) ||
-                              in != inside_at(c.offsetBy(0, 0, 1)) || in != inside_at(c.offsetBy(0, 0, -1));
-        if (boundary && !accessor.isValueOn(c)) accessor.setValue(c, in ? -half_voxel : half_voxel);
+  // Found a slice at a time in parallel, from the votes alone, and set in slice order.
+  {
+    const std::int64_t sx = box.size[0], sy = box.size[1], sz = box.size[2];
+    const std::uint64_t stride[3] = {1, static_cast<std::uint64_t>(sx), static_cast<std::uint64_t>(sx * sy)};
+    std::vector<std::vector<std::pair<openvdb::Coord, bool>>> caps(static_cast<std::size_t>(sz));
+    tbb::parallel_for(std::int64_t(0), sz, [&](std::int64_t k) {
+      throw_if_interrupted();
+      for (std::int64_t j = 0; j < sy; ++j) {
+        std::uint64_t index = static_cast<std::uint64_t>((k * sy + j) * sx);
+        for (std::int64_t i = 0; i < sx; ++i, ++index) {
+          const bool in = votes.inside(index);
+          const std::int64_t at[3] = {i, j, k};
+          bool boundary = false;
+          for (int a = 0; a < 3 && !boundary; ++a) {
+            const bool below = at[a] > 0 && votes.inside(index - stride[a]);
+            const bool above = at[a] + 1 < box.size[a] && votes.inside(index + stride[a]);
+            boundary = in != below || in != above;
+          }
+          if (!boundary) continue;
+          const openvdb::Coord c(static_cast<int>(box.origin[0] + i), static_cast<int>(box.origin[1] + j),
+                                 static_cast<int>(box.origin[2] + k));
+          if (!grid->tree().isValueOn(c)) caps[static_cast<std::size_t>(k)].emplace_back(c, in);
+        }
       }
+    });
+    const float half_voxel = static_cast<float>(0.5 * vs);
+    auto accessor = grid->getAccessor();
+    for (const auto& slice : caps) {
+      for (const auto& [c, in] : slice) accessor.setValue(c, in ? -half_voxel : half_voxel);
     }
   }
   // The inside beyond the band: inactive voxels and tiles at minus the background.

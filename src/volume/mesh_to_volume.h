@@ -23,10 +23,11 @@ struct MeshToVolumeReport {
   std::uint64_t ambiguous_voxels = 0;   // voxels whose six votes did not agree (the winding number decided them)
 };
 
-// Solid: the distance to the mesh (OpenVDB's unsigned distance field) signed by a winding-number
-// vote (see winding_vote.h), the voxels it disputes settled by the generalized winding number
-// (winding.h); where holes leave the inside unbounded by triangles, the band follows the inside's
-// boundary, capping the hole. Shell: the unsigned distance minus half the thickness.
+// Solid: the distance to the mesh (exact, triangle_band.h; OpenVDB's unsigned distance field for
+// half widths over 4) signed by a winding-number vote (see winding_vote.h), the voxels it disputes
+// settled by the generalized winding number (winding.h); where holes leave the inside unbounded
+// by triangles, the band follows the inside's boundary, capping the hole. Shell: OpenVDB's
+// unsigned distance minus half the thickness.
 // Throws RuntimeError before allocating when the grid would exceed the voxel budget.
 LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& settings,
                            MeshToVolumeReport* report = nullptr);
