@@ -9,13 +9,13 @@ namespace {
 NodeSpec declare_vdb_from_polygons() {
   NodeSpec spec("vdb_from_polygons",
                 "Turns a mesh into a narrow-band level set. `solid` decides inside and outside by a winding-number "
-                "vote over rays along X, Y and Z, and where the rays disagree by the mesh's generalized winding number "
-                "(fast winding numbers, Barill et al. 2018), so meshes with large holes, open borders, flipped or "
+                "vote over rays along X, Y and Z, and where the vote splits (2 to 4 of 6) by the mesh's generalized "
+                "winding number (fast winding numbers, Barill et al. 2018), so meshes with large holes, open borders, flipped or "
                 "self-intersecting triangles and overlapping parts still give a sane solid; `shell` is a layer "
                 "around the surface.");
   spec.input("mesh", {DataKind::kMesh}, "the mesh to voxelize")
       .outputs(DataKind::kLevelSet)
-      .revision(2)  // 2: the solid's band holds exact distances of its own (triangle_band.h), not OpenVDB's
+      .revision(2)  // 2: exact band distances of its own (triangle_band.h); only split votes go to the winding number
       .param(param::choice("mode", "solid", {"solid", "shell"}, "the enclosed solid, or a shell around the surface"))
       .param(param::number("thickness", 0.1, "shell mode: thickness of the shell around the surface")
                  .above(0).at_most(1e3).in("world units"))

@@ -13,14 +13,14 @@ struct MeshToVolumeSettings {
   GridSpec grid;
   bool shell = false;      // a shell of `thickness` around the surface instead of the solid
   double thickness = 0.1;  // world units, shell only
-  // Solid only: voxels whose six ray votes disagree are decided by the generalized winding number
+  // Solid only: voxels whose six ray votes split (2 to 4) are decided by the generalized winding number
   // (Barill et al. 2018); false keeps the votes' majority, as before issue 17.5, for comparison.
   bool winding_number_settles_disputes = true;
 };
 
 struct MeshToVolumeReport {
   std::uint64_t classified_voxels = 0;  // voxels whose inside/outside was voted on
-  std::uint64_t ambiguous_voxels = 0;   // voxels whose six votes did not agree (the winding number decided them)
+  std::uint64_t ambiguous_voxels = 0;   // voxels whose vote was split, 2 to 4 of 6 (the winding number decided them)
 };
 
 // Solid: the distance to the mesh (exact, triangle_band.h; OpenVDB's unsigned distance field for

@@ -353,7 +353,7 @@ Vec3d voxel_centre(const VoxelBox& box, double voxel_size, std::int64_t x, std::
                static_cast<double>(box.origin[2] + z) * voxel_size);
 }
 
-bool disputed(std::uint8_t vote) { return vote != 0 && vote != InsideVotes::kVoters; }
+bool disputed(std::uint8_t vote) { return InsideVotes::disputed(vote); }
 
 // The winding number at the points of a lattice `spacing` voxels apart, from the box's first
 // voxel, `size` points along each axis (X fastest), where `wanted(index)`; `store(index, value)`
@@ -409,11 +409,15 @@ void settle_by_cell_corners(const io::Mesh& mesh, const WindingNumber& winding, 
   auto corner_index = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
     return static_cast<std::size_t>((z * corners[1] + y) * corners[0] + x);
   };
-  auto cell_of = [&](std::uint64_t voxel) {
-    const auto x = static_cast<std::int64_t>(voxel % box.size[0]);
-    const auto y = static_cast<std::int64_t>(voxel / box.size[0] % box.size[1]);
-    const auto z = static_cast<std::int64_t>(voxel / box.size[0] / box.size[1]);
-    return cell_index(x / cell_size, y / cell_size, z / cell_size);
+  // Every voxel of a z slab of cells, with its index and its cell's, in order.
+  auto for_voxels_of_slab = [&](std::int64_t cz, auto&& visit) {
+    for (std::int64_t z = cz * cell_size; z < std::min((cz + 1) * cell_size, box.size[2]); ++z) {
+      for (std::int64_t y = 0; y < box.size[1]; ++y) {
+        auto voxel = static_cast<std::size_t>((z * box.size[1] + y) * box.size[0]);
+        const std::size_t row = cell_index(0, y / cell_size, cz);
+        for (std::int64_t x = 0; x < box.size[0]; ++x, ++voxel) visit(voxel, row + static_cast<std::size_t>(x / cell_size));
+      }
+    }
   };
 
   std::vector<std::uint8_t> near_surface(static_cast<std::size_t>(cells[0] * cells[1] * cells[2]), 0);
@@ -434,12 +438,13 @@ void settle_by_cell_corners(const io::Mesh& mesh, const WindingNumber& winding, 
     }
   }
 
+  // Slabs of cells apart, so that each cell is written by one task.
   std::vector<std::uint8_t> by_corners(near_surface.size(), 0);
-  for (std::uint64_t voxel = 0; voxel < votes.votes.size(); ++voxel) {
-    if (!disputed(votes.votes[voxel])) continue;
-    const std::size_t cell = cell_of(voxel);
-    by_corners[cell] = !near_surface[cell];
-  }
+  tbb::parallel_for(std::int64_t(0), cells[2], [&](std::int64_t cz) {
+    for_voxels_of_slab(cz, [&](std::size_t voxel, std::size_t cell) {
+      if (disputed(votes.votes[voxel]) && !near_surface[cell]) by_corners[cell] = 1;
+    });
+  });
   std::vector<std::uint8_t> wanted(static_cast<std::size_t>(corners[0] * corners[1] * corners[2]), 0);
   for (std::int64_t z = 0; z < cells[2]; ++z) {
     for (std::int64_t y = 0; y < cells[1]; ++y) {
@@ -471,13 +476,13 @@ void settle_by_cell_corners(const io::Mesh& mesh, const WindingNumber& winding, 
       }
     }
   });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, votes.votes.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t voxel = range.begin(); voxel != range.end(); ++voxel) {
+  tbb::parallel_for(std::int64_t(0), cells[2], [&](std::int64_t cz) {
+    for_voxels_of_slab(cz, [&](std::size_t voxel, std::size_t cell) {
       std::uint8_t& vote = votes.votes[voxel];
-      if (!disputed(vote)) continue;
-      const std::int8_t side = cell_side[cell_of(voxel)];
+      if (!disputed(vote)) return;
+      const std::int8_t side = cell_side[cell];
       if (side >= 0) vote = side ? InsideVotes::kVoters : 0;
-    }
+    });
   });
   throw_if_interrupted();
 }

@@ -77,11 +77,12 @@ class WindingNumber {
   std::vector<Node> nodes_;         // the hierarchy, depth first
 };
 
-// Decides every voxel whose six votes disagree by the winding number w at its centre: all six
-// votes when |w| > 0.5 (inward-facing parts count as solid, as in the vote), none otherwise.
+// Decides every voxel whose vote is disputed (two to four of six, InsideVotes::disputed) by the
+// winding number w at its centre: all six votes when |w| > 0.5 (inward-facing parts count as
+// solid, as in the vote), none otherwise.
 // Away from the mesh (no triangle's bounds within a cell of 8, 4 or 2 voxels or its neighbours),
-// a cell whose eight corners agree by 0.1 decides its voxels without evaluating each. Unanimous
-// voxels keep their vote. Voxels and corners are evaluated in fixed blocks that share a traversal
+// a cell whose eight corners agree by 0.1 decides its voxels without evaluating each. Other
+// voxels keep their vote's majority. Voxels and corners are evaluated in fixed blocks that share a traversal
 // (at() for a batch), so the result is the same at any thread count. Returns the number of
 // voxels decided.
 std::uint64_t settle_ambiguous_votes(const io::Mesh& mesh, double voxel_size, InsideVotes& votes);

@@ -159,7 +159,7 @@ std::uint64_t count_ambiguous(const InsideVotes& votes) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, votes.votes.size()), std::uint64_t(0),
       [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t n) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) n += votes.votes[i] > 0 && votes.votes[i] < InsideVotes::kVoters;
+        for (std::size_t i = r.begin(); i != r.end(); ++i) n += InsideVotes::disputed(votes.votes[i]);
         return n;
       },
       std::plus<std::uint64_t>());

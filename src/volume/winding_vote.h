@@ -30,11 +30,15 @@ struct InsideVotes {
   std::vector<std::uint8_t> votes;  // 0..6 "inside" votes per voxel, X fastest
   static constexpr int kVoters = 6;
   bool inside(std::uint64_t index) const { return votes[index] * 2 >= kVoters; }  // ties count as inside
+  // Two to four votes of six: no clear majority. A hole spoils the rows through it from one end
+  // only, so a single hole in a voxel's six rows leaves five agreeing; it takes holes in two
+  // rows to split a vote.
+  static bool disputed(std::uint8_t vote) { return vote >= 2 && vote <= kVoters - 2; }
 };
 
 InsideVotes vote_inside(const io::Mesh& mesh, double voxel_size, const VoxelBox& box);
 
-// The voxels whose votes disagree (some but not all six say inside).
+// The voxels whose vote is disputed (InsideVotes::disputed).
 std::uint64_t count_ambiguous(const InsideVotes& votes);
 
 }  // namespace scatree::volume
