@@ -16,7 +16,8 @@ NodeSpec declare_convert_vdb() {
                   "result, not the whole mesh at full resolution.")
       // 2: relaxation steps back onto the surface by at most a voxel, never along a weak gradient
       // 3: meshed tile by tile (the vertices come in another order; decimation is per tile)
-      .revision(3)
+      // 4: closed pieces under min_piece_volume are dropped (the hero tree had 156 cavities of under a voxel)
+      .revision(4)
       .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
       .optional_input("skeleton", {DataKind::kSkeleton}, "the skeleton the level set came from: bark UVs around and along its branches")
       .outputs(DataKind::kMesh)
@@ -37,6 +38,10 @@ NodeSpec declare_convert_vdb() {
                          "at one position where two branches touch inside a voxel (welded, they would pinch the surface)"))
       .param(param::integer("min_piece_faces", 16, "with cleanup: pieces with fewer faces are dropped (the largest piece stays)")
                  .at_least(0).at_most(1000000000))
+      .param(param::number("min_piece_volume", 1.0,
+                           "with cleanup: closed pieces enclosing less are dropped too, cavities included (the slivers "
+                           "of air a level set leaves where two branches nearly touch); 0 for none")
+                 .at_least(0).at_most(1e9).in("cubic voxels"))
       .param(param::integer("tile_size", 256,
                             "voxels a side of the tiles the surface is meshed in (rounded up to a multiple of 8, OpenVDB's "
                             "leaf): smaller tiles hold "
@@ -51,6 +56,7 @@ NodeSpec declare_convert_vdb() {
         s.tile_voxels = static_cast<int>((c.integer("tile_size") + 7) / 8 * 8);
         s.cleanup = c.flag("cleanup");
         s.min_piece_faces = static_cast<std::size_t>(c.integer("min_piece_faces"));
+        s.min_piece_volume = c.number("min_piece_volume");
         s.max_faces = static_cast<std::size_t>(c.integer("decimate_faces"));
         const volume::LevelSet& level_set = c.input_as<LevelSetData>(0).level_set();
         io::Mesh mesh = meshing::mesh_level_set(level_set, s);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <numeric>
 #include <vector>
@@ -36,7 +37,7 @@ CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces) {
   return report;
 }
 
-void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report) {
+void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report, double min_volume) {
   const std::size_t n = mesh.positions.size();
   if (n == 0) return;
 
@@ -44,10 +45,40 @@ void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupR
   std::vector<std::size_t> faces_of(n, 0);
   for (const auto& t : mesh.triangles) faces_of[piece[t[0]]]++;
   const std::size_t largest = static_cast<std::size_t>(std::max_element(faces_of.begin(), faces_of.end()) - faces_of.begin());
+  // Each piece's signed volume, from its own first vertex (named after it) so that a tiny piece
+  // far from the origin keeps its digits. Only a closed piece has one: a small one is a speck
+  // only if each of its edges is in two faces.
+  std::vector<char> speck;
+  if (min_volume > 0) {
+    std::vector<double> volume_of(n, 0.0);
+    for (const auto& t : mesh.triangles) {
+      const std::uint32_t r = piece[t[0]];
+      const Vec3d o(mesh.positions[r]);
+      const Vec3d a = Vec3d(mesh.positions[t[0]]) - o, b = Vec3d(mesh.positions[t[1]]) - o, c = Vec3d(mesh.positions[t[2]]) - o;
+      volume_of[r] += (a ^ (b % c)) / 6;
+    }
+    speck.assign(n, 0);
+    for (std::size_t r = 0; r < n; ++r) speck[r] = faces_of[r] > 0 && r != largest && std::fabs(volume_of[r]) < min_volume;
+    std::vector<std::uint64_t> edges;  // of the small pieces alone
+    for (const auto& t : mesh.triangles) {
+      if (!speck[piece[t[0]]]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t u = t[k], v = t[(k + 1) % 3];
+        edges.push_back((std::uint64_t(std::min(u, v)) << 32) | std::max(u, v));
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    for (std::size_t e = 0; e < edges.size();) {
+      std::size_t run = e + 1;
+      while (run < edges.size() && edges[run] == edges[e]) ++run;
+      if (run - e != 2) speck[piece[static_cast<std::uint32_t>(edges[e] >> 32)]] = 0;  // open: kept
+      e = run;
+    }
+  }
   std::vector<char> keep_root(n, 0);
   for (std::size_t r = 0; r < n; ++r) {
     if (faces_of[r] == 0) continue;
-    if (faces_of[r] >= min_component_faces || r == largest) {
+    if ((faces_of[r] >= min_component_faces && (speck.empty() || !speck[r])) || r == largest) {
       keep_root[r] = 1;
     } else {
       report.removed_components++;

@@ -27,7 +27,10 @@ CleanupReport clean_up(io::Mesh& mesh, std::size_t min_component_faces);
 std::vector<std::uint32_t> pieces_of(const io::Mesh& mesh);
 
 // The two halves of clean_up, for meshes made piece by piece (meshing/tiled_mesh.h).
-void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report);
+// drop_small_pieces also drops, when min_volume > 0, closed pieces other than the largest that
+// enclose less than min_volume (world units cubed), cavities included: the slivers of air that a
+// level set leaves where two branches nearly touch, a fraction of a voxel thick.
+void drop_small_pieces(io::Mesh& mesh, std::size_t min_component_faces, CleanupReport& report, double min_volume = 0);
 void separate_coincident_vertices(io::Mesh& mesh, CleanupReport& report);
 
 }  // namespace scatree::meshing

@@ -319,7 +319,8 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
   }
   if (settings.cleanup) {
     CleanupReport cleanup;
-    drop_small_pieces(mesh, settings.min_piece_faces, cleanup);
+    const double voxel = level_set.voxel_size();
+    drop_small_pieces(mesh, settings.min_piece_faces, cleanup, settings.min_piece_volume * voxel * voxel * voxel);
     r.removed_pieces += cleanup.removed_components;
   }
   if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {

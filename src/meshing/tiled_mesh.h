@@ -15,6 +15,7 @@ struct TiledMeshing {
   int tile_voxels = 256;            // a tile's side, a multiple of 8
   bool cleanup = true;              // clean_up's two steps (meshing/cleanup.h)
   std::size_t min_piece_faces = 16;
+  double min_piece_volume = 1.0;    // voxels cubed: closed pieces enclosing less go too (drop_small_pieces)
   std::size_t max_faces = 0;        // a face budget met by decimating each tile to its share; 0 for none
 };
 

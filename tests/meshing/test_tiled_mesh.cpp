@@ -21,6 +21,8 @@
 #include "support/grow_from.h"
 #include "tubes/tubes.h"
 #include "volume/level_set_to_mesh.h"
+#include "volume/operations.h"
+#include "volume/primitives.h"
 
 using namespace scatree;
 
@@ -48,7 +50,9 @@ const volume::LevelSet& tree_level_set() {
 
 io::Mesh whole(const volume::MeshingSettings& settings) {
   io::Mesh mesh = volume::level_set_to_mesh(tree_level_set(), settings);
-  meshing::clean_up(mesh, 16);
+  meshing::CleanupReport report;  // clean_up's two steps, with the tiles' default speck volume
+  meshing::drop_small_pieces(mesh, 16, report, kVoxel * kVoxel * kVoxel);
+  meshing::separate_coincident_vertices(mesh, report);
   return mesh;
 }
 
@@ -182,5 +186,50 @@ TEST(TiledMesh, TileSizeLeavesTheTopologyAloneWithAdaptivityAndDecimation) {
     // Seams are kept as they are, so small tiles reach their share less well.
     EXPECT_LE(fewer.triangles.size(), tile >= 128 ? budget * 11 / 10 : budget * 3 / 2);
     EXPECT_GT(fewer.triangles.size(), budget / 2);
+  }
+}
+
+// A ball with two cavities: one of 0.4 voxel's radius round a voxel centre, the kind of air
+// pocket a level set leaves where branches nearly touch, and one of 3 voxels. The first is
+// dropped by its volume, the second kept, whatever the tile size.
+TEST(TiledMesh, CavitiesUnderAVoxelAreDroppedAndLargerOnesKept) {
+  volume::GridSpec grid;
+  grid.voxel_size = 0.05;
+  const double vs = grid.voxel_size;
+  const volume::LevelSet ball = volume::combine(
+      {volume::make_sphere(Vec3d(0, 0, 0), 0.6, grid), volume::make_sphere(Vec3d(2 * vs, vs, 0), 0.4 * vs, grid),
+       volume::make_sphere(Vec3d(-0.3, 0, 0.05), 3 * vs, grid)},
+      volume::CsgOperation::kSubtract);
+  auto pieces = [&](double min_volume, int tile) {
+    meshing::TiledMeshing s;
+    s.tile_voxels = tile;
+    s.min_piece_faces = 0;  // the volume alone decides
+    s.min_piece_volume = min_volume;
+    const io::Mesh mesh = meshing::mesh_level_set(ball, s);
+    EXPECT_TRUE(meshing::check_mesh(mesh, false).closed_manifold());
+    // Signed volume per piece, independently of the cleanup's own sum.
+    const std::vector<std::uint32_t> piece = meshing::pieces_of(mesh);
+    std::map<std::uint32_t, double> volume;
+    for (const auto& t : mesh.triangles) {
+      const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
+      volume[piece[t[0]]] += (a ^ (b % c)) / 6;
+    }
+    std::vector<double> volumes;
+    for (const auto& [name, v] : volume) volumes.push_back(v);
+    std::sort(volumes.begin(), volumes.end());
+    return volumes;
+  };
+  const std::vector<double> all = pieces(0, 4096);
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_LT(all[0], -0.8 * (4.0 / 3) * M_PI * std::pow(3 * vs, 3));  // the larger cavity, inside out
+  EXPECT_LT(all[1], 0);
+  EXPECT_GT(all[1], -vs * vs * vs);  // the speck: less than a voxel
+  EXPECT_GT(all[2], 0);
+  for (int tile : {16, 4096}) {
+    SCOPED_TRACE("tile " + std::to_string(tile));
+    const std::vector<double> kept = pieces(1.0, tile);
+    ASSERT_EQ(kept.size(), 2u);
+    EXPECT_NEAR(kept[0], all[0], 1e-9);
+    EXPECT_NEAR(kept[1], all[2], 1e-9);
   }
 }
