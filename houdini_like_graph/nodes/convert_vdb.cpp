@@ -17,7 +17,8 @@ NodeSpec declare_convert_vdb() {
       // 2: relaxation steps back onto the surface by at most a voxel, never along a weak gradient
       // 3: meshed tile by tile (the vertices come in another order; decimation is per tile)
       // 4: closed pieces under min_piece_volume are dropped (the hero tree had 156 cavities of under a voxel)
-      .revision(4)
+      // 5: a surface of up to 8M faces is decimated whole, after stitching, rather than tile by tile
+      .revision(5)
       .input("volume", {DataKind::kLevelSet}, "the level set to mesh")
       .optional_input("skeleton", {DataKind::kSkeleton}, "the skeleton the level set came from: bark UVs around and along its branches")
       .outputs(DataKind::kMesh)

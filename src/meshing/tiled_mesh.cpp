@@ -308,11 +308,16 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
   r = {};
   const std::vector<volume::SurfaceTile> tiles =
       volume::surface_tiles(level_set, settings.tile_voxels, settings.meshing.isovalue);
-  io::Mesh mesh = mesh_tiles(level_set, tiles, settings, true, r);
+  std::uint64_t crossings = 0;
+  for (const auto& t : tiles) crossings += t.crossing_edges;
+  const bool whole = settings.max_faces > 0 && 2 * crossings <= settings.whole_decimation_faces;
+  TiledMeshing per_tile = settings;
+  if (whole) per_tile.max_faces = 0;
+  io::Mesh mesh = mesh_tiles(level_set, tiles, per_tile, true, r);
   if (mesh.triangles.empty() && r.removed_pieces > 0) {
     // Every piece was small: clean_up keeps the largest, which only the whole mesh shows.
     r = {};
-    mesh = mesh_tiles(level_set, tiles, settings, false, r);
+    mesh = mesh_tiles(level_set, tiles, per_tile, false, r);
   }
   if (mesh.triangles.empty()) {
     throw RuntimeError("the level set has no surface at isovalue " + std::to_string(settings.meshing.isovalue));
@@ -323,7 +328,12 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
     drop_small_pieces(mesh, settings.min_piece_faces, cleanup, settings.min_piece_volume * voxel * voxel * voxel);
     r.removed_pieces += cleanup.removed_components;
   }
-  if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
+  if (whole && mesh.triangles.size() > settings.max_faces) {
+    // Every vertex of the result is one of the input's: only the normals need making again. The
+    // decimation shows its progress, and warns if it falls short.
+    mesh = decimate(mesh, settings.max_faces);
+    volume::set_normals_from_gradient(level_set, mesh);
+  } else if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
     log_warning("convert_vdb: " + std::to_string(mesh.triangles.size()) + " faces remain over the budget of " +
                 std::to_string(settings.max_faces) + ": the seams between tiles and thin twigs cannot go further without tearing");
   }

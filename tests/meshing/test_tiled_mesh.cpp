@@ -56,12 +56,15 @@ io::Mesh whole(const volume::MeshingSettings& settings) {
   return mesh;
 }
 
+// Decimated per tile unless `whole_decimation` (the path a hero tree takes; the test tree is
+// small enough to be decimated whole by default).
 io::Mesh tiled(const volume::MeshingSettings& settings, int tile_voxels, std::size_t max_faces = 0,
-               meshing::TiledMeshReport* report = nullptr) {
+               meshing::TiledMeshReport* report = nullptr, bool whole_decimation = false) {
   meshing::TiledMeshing s;
   s.meshing = settings;
   s.tile_voxels = tile_voxels;
   s.max_faces = max_faces;
+  if (!whole_decimation) s.whole_decimation_faces = 0;
   return meshing::mesh_level_set(tree_level_set(), s, report);
 }
 
@@ -149,20 +152,23 @@ TEST(TiledMesh, TheSameBytesAtOneAndTwoThreads) {
   volume::MeshingSettings settings;
   settings.relax = 2;
   settings.adaptivity = 0.2;
-  io::Mesh one, two;
-  {
-    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-    one = tiled(settings, 64, 20000);
+  for (const bool whole_decimation : {false, true}) {
+    SCOPED_TRACE(whole_decimation ? "decimated whole" : "decimated per tile");
+    io::Mesh one, two;
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = tiled(settings, 64, 20000, nullptr, whole_decimation);
+    }
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      two = tiled(settings, 64, 20000, nullptr, whole_decimation);
+    }
+    ASSERT_EQ(one.positions.size(), two.positions.size());
+    ASSERT_EQ(one.triangles.size(), two.triangles.size());
+    EXPECT_TRUE(std::equal(one.positions.begin(), one.positions.end(), two.positions.begin()));
+    EXPECT_TRUE(std::equal(one.normals.begin(), one.normals.end(), two.normals.begin()));
+    EXPECT_TRUE(one.triangles == two.triangles);
   }
-  {
-    tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-    two = tiled(settings, 64, 20000);
-  }
-  ASSERT_EQ(one.positions.size(), two.positions.size());
-  ASSERT_EQ(one.triangles.size(), two.triangles.size());
-  EXPECT_TRUE(std::equal(one.positions.begin(), one.positions.end(), two.positions.begin()));
-  EXPECT_TRUE(std::equal(one.normals.begin(), one.normals.end(), two.normals.begin()));
-  EXPECT_TRUE(one.triangles == two.triangles);
 }
 
 TEST(TiledMesh, TileSizeLeavesTheTopologyAloneWithAdaptivityAndDecimation) {
@@ -186,6 +192,14 @@ TEST(TiledMesh, TileSizeLeavesTheTopologyAloneWithAdaptivityAndDecimation) {
     // Seams are kept as they are, so small tiles reach their share less well.
     EXPECT_LE(fewer.triangles.size(), tile >= 128 ? budget * 11 / 10 : budget * 3 / 2);
     EXPECT_GT(fewer.triangles.size(), budget / 2);
+    // Stitched whole and then decimated, as a surface under whole_decimation_faces is: closed, in
+    // one piece, within the budget, with a unit normal a vertex.
+    const io::Mesh at_once = tiled(settings, tile, budget, nullptr, true);
+    expect_one_closed_piece(at_once, genus);
+    EXPECT_LE(at_once.triangles.size(), budget);
+    EXPECT_GT(at_once.triangles.size(), budget * 9 / 10);
+    ASSERT_EQ(at_once.normals.size(), at_once.positions.size());
+    for (const Vec3f& n : at_once.normals) ASSERT_NEAR(n.length(), 1.0f, 1e-4f);
   }
 }
 
