@@ -7,18 +7,25 @@
 // a result is a vertex of the input, so neighbouring chunks still meet exactly): a chunk that went
 // wrong is redone alone, with the faces around the bad spot kept, and the chunks run in parallel.
 // Chunks are a few thousand faces at mild budgets and grow as the budget shrinks, so that their
-// locked borders stay a small share of what they keep (chunk_faces_for).
+// locked borders stay a small share of what they keep (chunk_faces_for). The commonest tear, a
+// fin folded flat by a collapse next to a vertex of three faces, is unfolded where it is
+// (unfold_fins) rather than redone.
 #include "meshing/decimate.h"
 
 #include <meshoptimizer.h>
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cfloat>
 #include <cstdint>
+#include <cstring>
+#include <initializer_list>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -56,20 +63,69 @@ struct Welded {
 
 Welded weld(const io::Mesh& mesh, std::vector<unsigned int>* remap_out = nullptr) {
   const std::size_t n = mesh.positions.size();
-  std::vector<float> xyz(n * 3);
-  for (std::size_t v = 0; v < n; ++v) {
-    for (int k = 0; k < 3; ++k) xyz[v * 3 + k] = mesh.positions[v][k] + 0.0f;
-  }
-  // Each position hashed once, not once a corner.
+  // Positions as bits, -0 as +0: equal positions are equal bits. Each hashed once, not once a
+  // corner, and on every core; the vertex number goes in the low half of the key.
+  std::vector<std::array<std::uint32_t, 3>> bits(n);
+  std::vector<std::uint64_t> keys(n), sorted(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      for (int k = 0; k < 3; ++k) {
+        const float x = mesh.positions[v][k] + 0.0f;
+        std::memcpy(&bits[v][k], &x, sizeof x);
+      }
+      std::uint64_t h = (static_cast<std::uint64_t>(bits[v][0]) << 32 | bits[v][1]) * 0x9E3779B97F4A7C15ull;
+      h = (h ^ (bits[v][2] + (h >> 29))) * 0xBF58476D1CE4E5B9ull;
+      keys[v] = (h >> 32) << 32 | v;
+    }
+  });
+  // Into buckets by the hash's top byte, in vertex order; then a small hash table for each
+  // bucket, in cache, on every core. One table for all would be as many cache misses as
+  // vertices, several times slower.
+  constexpr std::size_t kBuckets = 256;
+  std::vector<std::size_t> start(kBuckets + 1, 0);
+  for (std::uint64_t key : keys) start[(key >> 56) + 1]++;
+  for (std::size_t b = 1; b <= kBuckets; ++b) start[b] += start[b - 1];
+  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+  for (std::uint64_t key : keys) sorted[fill[key >> 56]++] = key;
+  // Each vertex's first vertex at its position. The welded vertices are then numbered by first
+  // appearance, as meshopt_generateVertexRemap numbers them.
+  std::vector<std::uint32_t> first(n);
+  std::iota(first.begin(), first.end(), 0u);
+  tbb::parallel_for(std::size_t{0}, kBuckets, [&](std::size_t bucket) {
+    const std::size_t begin = start[bucket], end = start[bucket + 1];
+    std::size_t slots = 16;
+    while (slots < 2 * (end - begin)) slots <<= 1;
+    std::vector<std::uint32_t> table(slots, UINT32_MAX);  // offsets in the bucket of first vertices
+    for (std::size_t i = begin; i < end; ++i) {
+      const auto hash = static_cast<std::uint32_t>(sorted[i] >> 32), v = static_cast<std::uint32_t>(sorted[i]);
+      std::size_t slot = hash & (slots - 1);
+      for (; table[slot] != UINT32_MAX; slot = (slot + 1) & (slots - 1)) {
+        const std::uint64_t other = sorted[begin + table[slot]];
+        if (other >> 32 == hash && bits[static_cast<std::uint32_t>(other)] == bits[v]) {
+          first[v] = static_cast<std::uint32_t>(other);
+          break;
+        }
+      }
+      if (first[v] == v) table[slot] = static_cast<std::uint32_t>(i - begin);
+    }
+  });
   std::vector<unsigned int> remap(n);
-  const std::size_t unique = meshopt_generateVertexRemap(remap.data(), nullptr, n, xyz.data(), n, 3 * sizeof(float));
   Welded w;
-  w.xyz.resize(unique * 3);
-  meshopt_remapVertexBuffer(w.xyz.data(), xyz.data(), n, 3 * sizeof(float), remap.data());
-  w.indices.resize(mesh.triangles.size() * 3);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    for (int k = 0; k < 3; ++k) w.indices[f * 3 + k] = remap[mesh.triangles[f][k]];
+  w.xyz.reserve(n * 3);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (first[v] != v) {
+      remap[v] = remap[first[v]];
+      continue;
+    }
+    remap[v] = static_cast<unsigned int>(w.vertices());
+    for (int k = 0; k < 3; ++k) w.xyz.push_back(mesh.positions[v][k] + 0.0f);
   }
+  w.indices.resize(mesh.triangles.size() * 3);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t f = range.begin(); f != range.end(); ++f) {
+      for (int k = 0; k < 3; ++k) w.indices[f * 3 + k] = remap[mesh.triangles[f][k]];
+    }
+  });
   if (remap_out) *remap_out = std::move(remap);
   return w;
 }
@@ -111,63 +167,115 @@ struct FanShape {
   bool operator!=(const FanShape& o) const { return !(*this == o); }
 };
 
-// Reuses its buffers from vertex to vertex: most fans have five to seven faces.
+// Reuses its buffers from vertex to vertex. Most fans have five to seven faces: those up to
+// kSmall are chained by search in arrays on the stack, as this runs for every vertex of a chunk
+// after every try; larger ones by binary search in the sorted edges.
 class FanClassifier {
  public:
   FanShape operator()(const Rings& r, std::uint32_t v) {
     const std::size_t n = r.offset[v + 1] - r.offset[v];
     if (n == 0) return {};
-    edges_.assign(r.far_edge.begin() + r.offset[v], r.far_edge.begin() + r.offset[v + 1]);
-    auto complex = [&] { return FanShape{Fan::kComplex, 0, 0, neighbours()}; };
-    for (const auto& [a, b] : edges_) {
-      if (a == v || b == v || a == b) return complex();
+    const std::pair<std::uint32_t, std::uint32_t>* edges = r.far_edge.data() + r.offset[v];
+    return n <= kSmall ? small(edges, n, v) : large(edges, n, v);
+  }
+
+ private:
+  static constexpr std::size_t kSmall = 16;
+
+  FanShape small(const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n, std::uint32_t v) {
+    std::uint32_t from[kSmall], to[kSmall];
+    for (std::size_t i = 0; i < n; ++i) {
+      from[i] = edges[i].first, to[i] = edges[i].second;
+      if (from[i] == v || to[i] == v || from[i] == to[i]) return complex(edges, n);
     }
-    const bool small = n <= 16;
-    if (!small) std::sort(edges_.begin(), edges_.end());
-    // The far edge that starts where edge i ends, if any.
+    // Two far edges that start at the same corner are no fan.
+    for (std::size_t i = 1; i < n; ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (from[j] == from[i]) return complex(edges, n);
+      }
+    }
+    // The far edge that starts where edge i ends: unique, as no two start at the same corner.
+    constexpr std::uint8_t kNo = UINT8_MAX;
     auto successor = [&](std::size_t i) {
-      const std::uint32_t at = edges_[i].second;
-      if (small) {
-        for (std::size_t j = 0; j < n; ++j) {
-          if (edges_[j].first == at) return j;
-        }
-        return kNone;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (from[j] == to[i]) return static_cast<std::uint8_t>(j);
       }
-      const auto it = std::lower_bound(edges_.begin(), edges_.end(), std::make_pair(at, std::uint32_t{0}));
-      return it != edges_.end() && it->first == at ? static_cast<std::size_t>(it - edges_.begin()) : kNone;
+      return kNo;
     };
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = small ? 0 : i + 1; j < (small ? i : std::min(n, i + 2)); ++j) {
-        if (edges_[j].first == edges_[i].first) return complex();
-      }
+    // Most vertices are inside a surface: a walk from edge 0 that is back at edge 0 after n steps,
+    // and no sooner, went once round a cycle through every edge.
+    if (n >= 3) {
+      std::size_t steps = 0;
+      std::uint8_t i = 0;
+      do {
+        i = successor(i);
+        ++steps;
+      } while (i != kNo && i != 0 && steps < n);
+      if (i == 0 && steps == n) return {Fan::kClosed, 0, 0, static_cast<std::uint32_t>(n)};
     }
-    next_.assign(n, kNone);
-    predecessors_.assign(n, 0);
+    // Otherwise: every successor, none with two predecessors.
+    std::uint8_t next[kSmall], predecessors[kSmall] = {};
+    for (std::size_t i = 0; i < n; ++i) next[i] = successor(i);
     for (std::size_t i = 0; i < n; ++i) {
-      next_[i] = successor(i);
-      if (next_[i] != kNone && ++predecessors_[next_[i]] > 1) return complex();
+      if (next[i] != kNo && ++predecessors[next[i]] > 1) return complex(edges, n);
     }
     // A chain starts where no far edge ends; a cycle has no start.
     std::size_t starts = 0, start = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (predecessors_[i] == 0) starts++, start = i;
+      if (predecessors[i] == 0) starts++, start = i;
     }
-    if (starts > 1) return complex();
+    if (starts > 1) return complex(edges, n);
     std::size_t steps = 1, end = start;
-    for (std::size_t i = next_[start]; i != kNone && i != start; i = next_[i]) ++steps, end = i;
-    if (steps != n) return complex();
-    const auto degree = static_cast<std::uint32_t>(n);
-    if (starts == 1) return {Fan::kOpen, edges_[start].first, edges_[end].second, degree + 1};
-    return n >= 3 ? FanShape{Fan::kClosed, 0, 0, degree} : complex();  // two faces back to back are no surface
+    for (std::size_t i = next[start]; i != kNo && i != start; i = next[i]) ++steps, end = i;
+    return shape(edges, n, starts, steps, from[start], to[end]);
   }
 
- private:
-  // The distinct far-edge corners: the vertex's neighbours.
-  std::uint32_t neighbours() {
+  FanShape large(const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n, std::uint32_t v) {
+    edges_.assign(edges, edges + n);
+    for (const auto& [a, b] : edges_) {
+      if (a == v || b == v || a == b) return complex(edges, n);
+    }
+    std::sort(edges_.begin(), edges_.end());
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      if (edges_[i + 1].first == edges_[i].first) return complex(edges, n);
+    }
+    // The far edge that starts where edge i ends, if any.
+    auto successor = [&](std::size_t i) {
+      const std::uint32_t at = edges_[i].second;
+      const auto it = std::lower_bound(edges_.begin(), edges_.end(), std::make_pair(at, std::uint32_t{0}));
+      return it != edges_.end() && it->first == at ? static_cast<std::size_t>(it - edges_.begin()) : kNone;
+    };
+    next_.assign(n, kNone);
+    predecessors_.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      next_[i] = successor(i);
+      if (next_[i] != kNone && ++predecessors_[next_[i]] > 1) return complex(edges, n);
+    }
+    std::size_t starts = 0, start = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (predecessors_[i] == 0) starts++, start = i;
+    }
+    if (starts > 1) return complex(edges, n);
+    std::size_t steps = 1, end = start;
+    for (std::size_t i = next_[start]; i != kNone && i != start; i = next_[i]) ++steps, end = i;
+    return shape(edges, n, starts, steps, edges_[start].first, edges_[end].second);
+  }
+
+  // Given one start or none, and the steps from it: one chain or one cycle through all n edges.
+  FanShape shape(const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n, std::size_t starts, std::size_t steps,
+                 std::uint32_t first, std::uint32_t last) {
+    if (steps != n) return complex(edges, n);
+    const auto degree = static_cast<std::uint32_t>(n);
+    if (starts == 1) return {Fan::kOpen, first, last, degree + 1};
+    return n >= 3 ? FanShape{Fan::kClosed, 0, 0, degree} : complex(edges, n);  // two faces back to back are no surface
+  }
+
+  // The distinct far-edge corners, the vertex's neighbours, are its degree.
+  FanShape complex(const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n) {
     ids_.clear();
-    for (const auto& [a, b] : edges_) ids_.push_back(a), ids_.push_back(b);
+    for (std::size_t i = 0; i < n; ++i) ids_.push_back(edges[i].first), ids_.push_back(edges[i].second);
     sort_unique(ids_);
-    return static_cast<std::uint32_t>(ids_.size());
+    return {Fan::kComplex, 0, 0, static_cast<std::uint32_t>(ids_.size())};
   }
 
   static constexpr std::size_t kNone = SIZE_MAX;
@@ -253,6 +361,67 @@ Indices split_off(const Indices& before, const Indices& after, const std::vector
   return off;
 }
 
+// meshoptimizer does not check the link condition: an edge collapsed next to a vertex of three
+// faces folds two of them back to back, a fin x a b on an edge a b then in four faces. Flipping
+// a b in each of the fin's faces with the face beyond it, (b a p) and (a b q), leaves x inside
+// a fan of four, a p b q, where the tip was, and every edge in two faces: a retry would cost
+// the whole chunk. (Collapsing x as well would also mend it, but cuts the tips off twigs.) Only
+// faces of `simplified` change, not the `kept` ones, and only round vertices inside a surface
+// before (a closed fan); what is left is found by the checks. `corners` is scratch, one a vertex.
+void unfold_fins(Indices& simplified, const Indices& kept, const std::vector<FanShape>& before, Indices& corners) {
+  std::fill(corners.begin(), corners.end(), 0);
+  for (std::uint32_t v : kept) corners[v] += 3;  // never a fin: its faces stay
+  for (std::uint32_t v : simplified) corners[v]++;
+  // (vertex, face) for each vertex in two faces: the fins' two faces side by side.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> two;
+  for (std::size_t c = 0; c < simplified.size(); ++c) {
+    const std::uint32_t v = simplified[c];
+    if (corners[v] == 2 && before[v].fan == Fan::kClosed) two.emplace_back(v, static_cast<std::uint32_t>(c / 3));
+  }
+  if (two.empty()) return;
+  std::sort(two.begin(), two.end());
+  // Each face as its corners from x on.
+  auto from = [&](std::uint32_t face, std::uint32_t x) {
+    const std::uint32_t* t = &simplified[face * 3];
+    const int k = t[0] == x ? 0 : t[1] == x ? 1 : 2;
+    return std::array<std::uint32_t, 3>{x, t[(k + 1) % 3], t[(k + 2) % 3]};
+  };
+  std::vector<std::uint32_t> touched;  // corners of unfolded fins: their faces have changed
+  auto untouched = [&](std::initializer_list<std::uint32_t> vertices) {
+    for (std::uint32_t v : vertices) {
+      if (std::find(touched.begin(), touched.end(), v) != touched.end()) return false;
+    }
+    return true;
+  };
+  for (std::size_t i = 0; i + 1 < two.size(); i += 2) {
+    const std::uint32_t x = two[i].first, f = two[i].second, g = two[i + 1].second;
+    const std::array<std::uint32_t, 3> one = from(f, x), other = from(g, x);
+    const std::uint32_t a = one[1], b = one[2];
+    if (other[1] != b || other[2] != a) continue;
+    if (!untouched({x, a, b})) continue;
+    // The faces beyond: one with a after b, one with b after a, none kept as they are.
+    std::size_t across_ab = 0, across_ba = 0, p_face = 0, q_face = 0;
+    std::uint32_t p = 0, q = 0;
+    const Indices* lists[] = {&kept, &simplified};
+    for (const Indices* faces : lists) {
+      for (std::size_t h = 0; h < faces->size() / 3; ++h) {
+        if (faces == &simplified && (h == f || h == g)) continue;
+        const std::uint32_t* t = &(*faces)[h * 3];
+        for (int k = 0; k < 3; ++k) {
+          if (t[k] == b && t[(k + 1) % 3] == a) ++across_ba, p = t[(k + 2) % 3], p_face = faces == &kept ? SIZE_MAX : h;
+          if (t[k] == a && t[(k + 1) % 3] == b) ++across_ab, q = t[(k + 2) % 3], q_face = faces == &kept ? SIZE_MAX : h;
+        }
+      }
+    }
+    if (across_ba != 1 || across_ab != 1 || p_face == SIZE_MAX || q_face == SIZE_MAX || p == q || p == x || q == x) continue;
+    if (!untouched({p, q})) continue;
+    const std::array<std::array<std::uint32_t, 3>, 4> faces = {{{x, a, p}, {x, p, b}, {x, b, q}, {x, q, a}}};
+    const std::array<std::size_t, 4> at = {f, p_face, g, q_face};
+    for (int k = 0; k < 4; ++k) std::copy(faces[k].begin(), faces[k].end(), simplified.begin() + static_cast<std::ptrdiff_t>(at[k] * 3));
+    touched.insert(touched.end(), {x, a, b, p, q});
+  }
+}
+
 // Decimates one chunk: meshoptimizer on its faces, its border (and the mesh's own boundary)
 // locked. Then checks it: every vertex's fan of the same kind as before (one cycle, or one chain
 // between the same two border edges), the same pieces and the same Euler characteristic. Pieces
@@ -306,7 +475,7 @@ void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
   const Indices piece = pieces(all, n);
   const auto shape = topology(all, before, piece);
 
-  Indices out;
+  Indices out, corners(n);
   std::vector<FanShape> after(n);
   chunk.checked = false;
   for (int attempt = 0; attempt < kChunkTries; ++attempt) {
@@ -318,6 +487,7 @@ void decimate_chunk(const Welded& w, Chunk& chunk, Indices& local_of) {
     Indices simplified(free.size());
     simplified.resize(meshopt_simplify(simplified.data(), free.data(), free.size(), xyz.data(), n, 3 * sizeof(float),
                                        target * 3, FLT_MAX, meshopt_SimplifyLockBorder, nullptr));
+    unfold_fins(simplified, out, before, corners);
     out.insert(out.end(), simplified.begin(), simplified.end());
     std::vector<char> present(n, 0);
     for (std::uint32_t v : out) present[piece[v]] = 1;
@@ -378,13 +548,13 @@ Indices faces_of_range(const Placed* first, const Placed* last) {
 
 std::vector<Placed> placed(const Welded& w, const Indices& faces) {
   std::vector<Placed> out(faces.size());
-  for (std::size_t i = 0; i < faces.size(); ++i) {
+  tbb::parallel_for(std::size_t{0}, faces.size(), [&](std::size_t i) {
     const std::uint32_t f = faces[i];
     out[i].face = f;
     for (int a = 0; a < 3; ++a) {
       out[i].at[a] = w.xyz[w.indices[f * 3] * 3 + a] + w.xyz[w.indices[f * 3 + 1] * 3 + a] + w.xyz[w.indices[f * 3 + 2] * 3 + a];
     }
-  }
+  });
   return out;
 }
 
@@ -426,18 +596,19 @@ std::vector<Chunk> make_chunks(const Welded& w, std::size_t chunk_faces) {
 }
 
 io::Mesh compact(const Welded& w, const Indices& indices) {
+  std::vector<std::atomic<char>> used(w.vertices());
+  tbb::parallel_for(std::size_t{0}, indices.size(), [&](std::size_t c) { used[indices[c]].store(1, std::memory_order_relaxed); });
   std::vector<std::uint32_t> index(w.vertices(), UINT32_MAX);
-  for (std::uint32_t v : indices) index[v] = 0;
   io::Mesh out;
   for (std::size_t v = 0; v < w.vertices(); ++v) {
-    if (index[v] == UINT32_MAX) continue;
+    if (!used[v].load(std::memory_order_relaxed)) continue;
     index[v] = static_cast<std::uint32_t>(out.positions.size());
     out.positions.emplace_back(w.xyz[v * 3], w.xyz[v * 3 + 1], w.xyz[v * 3 + 2]);
   }
   out.triangles.resize(indices.size() / 3);
-  for (std::size_t f = 0; f < out.triangles.size(); ++f) {
+  tbb::parallel_for(std::size_t{0}, out.triangles.size(), [&](std::size_t f) {
     out.triangles[f] = {index[indices[f * 3]], index[indices[f * 3 + 1]], index[indices[f * 3 + 2]]};
-  }
+  });
   return out;
 }
 
@@ -456,8 +627,14 @@ class SharedEdges {
         }
       }
     }
-    for (std::size_t c = 0; c < w.indices.size(); c += 3) each_edge(w.indices, c, [&](std::uint64_t e) { full_uses_.push_back(e); });
-    std::sort(full_uses_.begin(), full_uses_.end());
+    // The sorted uses do not depend on the order they are gathered in.
+    tbb::enumerable_thread_specific<std::vector<std::uint64_t>> uses;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, w.faces(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+      std::vector<std::uint64_t>& to = uses.local();
+      for (std::size_t f = range.begin(); f != range.end(); ++f) each_edge(w.indices, f * 3, [&](std::uint64_t e) { to.push_back(e); });
+    });
+    uses.combine_each([&](const std::vector<std::uint64_t>& part) { full_uses_.insert(full_uses_.end(), part.begin(), part.end()); });
+    tbb::parallel_sort(full_uses_.begin(), full_uses_.end());
   }
 
   // Chunk `whole` was halved into itself and `other`: the vertices of both become shared, and the
@@ -510,7 +687,7 @@ class SharedEdges {
     for (std::uint32_t i = 0; i < chunks.size(); ++i) {
       for (std::uint64_t e : chunks[i].shared_edges) all.push_back({e, i});
     }
-    std::sort(all.begin(), all.end());
+    tbb::parallel_sort(all.begin(), all.end());  // uses that compare equal are the same
     Indices redo;
     for (std::size_t i = 0, j = 0; i < all.size(); i = j) {
       while (j < all.size() && all[j].edge == all[i].edge) ++j;
