@@ -134,7 +134,7 @@ std::unique_ptr<Leaf> leaf_band(const Entry* first, const Entry* last, const std
     }
     const bool planar = t.inv_n2 > 0;
     const Lanes zero = {}, lane_z = {0, 1, 2, 3, 4, 5, 6, 7};
-    Mask in_span = (lane_z >= static_cast<float>(lo[2])) & (lane_z <= static_cast<float>(hi[2]));
+    const Mask in_span = (lane_z >= static_cast<float>(lo[2])) & (lane_z <= static_cast<float>(hi[2]));
     // Rows along z, the leaf's fastest axis (OpenVDB's voxel order is x, y, z from slowest).
     for (int x = lo[0]; x <= hi[0]; ++x) {
       for (int y = lo[1]; y <= hi[1]; ++y) {
