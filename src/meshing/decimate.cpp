@@ -216,18 +216,7 @@ class FanClassifier {
     // Otherwise: every successor, none with two predecessors.
     std::uint8_t next[kSmall], predecessors[kSmall] = {};
     for (std::size_t i = 0; i < n; ++i) next[i] = successor(i);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (next[i] != kNo && ++predecessors[next[i]] > 1) return complex(edges, n);
-    }
-    // A chain starts where no far edge ends; a cycle has no start.
-    std::size_t starts = 0, start = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (predecessors[i] == 0) starts++, start = i;
-    }
-    if (starts > 1) return complex(edges, n);
-    std::size_t steps = 1, end = start;
-    for (std::size_t i = next[start]; i != kNo && i != start; i = next[i]) ++steps, end = i;
-    return shape(edges, n, starts, steps, from[start], to[end]);
+    return follow(next, predecessors, kNo, edges, edges, n);
   }
 
   FanShape large(const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n, std::uint32_t v) {
@@ -247,18 +236,28 @@ class FanClassifier {
     };
     next_.assign(n, kNone);
     predecessors_.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) next_[i] = successor(i);
+    return follow(next_.data(), predecessors_.data(), kNone, edges_.data(), edges, n);
+  }
+
+  // From each far edge's successor (`none` where no edge follows it; `predecessors` zeroed): one
+  // chain or one cycle through all n edges, or a complex fan. The successors index `indexed`,
+  // which is `edges` in some order.
+  template <typename Index, typename Count>
+  FanShape follow(const Index* next, Count* predecessors, Index none, const std::pair<std::uint32_t, std::uint32_t>* indexed,
+                  const std::pair<std::uint32_t, std::uint32_t>* edges, std::size_t n) {
     for (std::size_t i = 0; i < n; ++i) {
-      next_[i] = successor(i);
-      if (next_[i] != kNone && ++predecessors_[next_[i]] > 1) return complex(edges, n);
+      if (next[i] != none && ++predecessors[next[i]] > 1) return complex(edges, n);
     }
+    // A chain starts where no far edge ends; a cycle has no start.
     std::size_t starts = 0, start = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (predecessors_[i] == 0) starts++, start = i;
+      if (predecessors[i] == 0) starts++, start = i;
     }
     if (starts > 1) return complex(edges, n);
     std::size_t steps = 1, end = start;
-    for (std::size_t i = next_[start]; i != kNone && i != start; i = next_[i]) ++steps, end = i;
-    return shape(edges, n, starts, steps, edges_[start].first, edges_[end].second);
+    for (std::size_t i = next[start]; i != static_cast<std::size_t>(none) && i != start; i = next[i]) ++steps, end = i;
+    return shape(edges, n, starts, steps, indexed[start].first, indexed[end].second);
   }
 
   // Given one start or none, and the steps from it: one chain or one cycle through all n edges.
