@@ -57,7 +57,7 @@ struct PositionBitsHash {
 };
 
 struct TileResult {
-  io::Mesh mesh;                                        // the tile's own faces, with normals
+  io::Mesh mesh;                                        // the tile's own faces, with normals unless made whole later
   std::vector<std::pair<std::uint32_t, SeamKey>> seam;  // its vertices other tiles share
   std::size_t faces_before_decimation = 0;
   bool left_whole = false;
@@ -92,7 +92,7 @@ std::size_t drop_inner_pieces(io::Mesh& mesh, const std::vector<char>& on_seam, 
 }
 
 TileResult mesh_one_tile(const volume::LevelSet& level_set, const volume::SurfaceTile& tile, const TiledMeshing& settings,
-                         std::size_t budget, bool drop_pieces) {
+                         std::size_t budget, bool drop_pieces, bool normals) {
   // The margin: relaxation reads the neighbours' previous positions, so an error at the patch's
   // edge moves in a ring a step; a ring is within a voxel and a half, a polygon within two voxels
   // of its centroid, and clean_up reads one more ring.
@@ -193,7 +193,7 @@ TileResult mesh_one_tile(const volume::LevelSet& level_set, const volume::Surfac
       if (on_seam[v]) result.seam.emplace_back(v, own_keys[v]);
     }
   }
-  volume::set_normals_from_gradient(level_set, result.mesh);
+  if (normals) volume::set_normals_from_gradient(level_set, result.mesh);
   return result;
 }
 
@@ -229,7 +229,7 @@ class Stitcher {
   std::uint32_t append(const io::Mesh& m, std::uint32_t v) {
     if (out_.positions.size() >= UINT32_MAX) throw RuntimeError("convert_vdb: the mesh has more than 2^32 vertices");
     out_.positions.push_back(m.positions[v]);
-    out_.normals.push_back(m.normals[v]);
+    if (!m.normals.empty()) out_.normals.push_back(m.normals[v]);
     return static_cast<std::uint32_t>(out_.positions.size() - 1);
   }
 
@@ -246,7 +246,7 @@ void release_free_memory() {
 }
 
 io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume::SurfaceTile>& tiles,
-                    const TiledMeshing& settings, bool drop_pieces, TiledMeshReport& report) {
+                    const TiledMeshing& settings, bool drop_pieces, bool normals, TiledMeshReport& report) {
   std::uint64_t crossings = 0;
   for (const auto& t : tiles) crossings += t.crossing_edges;
   // The budget shared by the surface each tile holds (two faces to a crossed voxel edge).
@@ -284,7 +284,7 @@ io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume:
                                                     [&](std::size_t i) {
                                                       throw_if_interrupted();
                                                       return mesh_one_tile(level_set, tiles[i], settings, budget_of(tiles[i]),
-                                                                           drop_pieces);
+                                                                           drop_pieces, normals);
                                                     }) &
           tbb::make_filter<TileResult, void>(tbb::filter_mode::serial_in_order, [&](const TileResult& r) {
             if (!r.mesh.triangles.empty()) report.tiles++;
@@ -313,11 +313,12 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
   const bool whole = settings.max_faces > 0 && 2 * crossings <= settings.whole_decimation_faces;
   TiledMeshing per_tile = settings;
   if (whole) per_tile.max_faces = 0;
-  io::Mesh mesh = mesh_tiles(level_set, tiles, per_tile, true, r);
+  // Decimated whole, the mesh gets its normals at the end, once.
+  io::Mesh mesh = mesh_tiles(level_set, tiles, per_tile, true, !whole, r);
   if (mesh.triangles.empty() && r.removed_pieces > 0) {
     // Every piece was small: clean_up keeps the largest, which only the whole mesh shows.
     r = {};
-    mesh = mesh_tiles(level_set, tiles, per_tile, false, r);
+    mesh = mesh_tiles(level_set, tiles, per_tile, false, !whole, r);
   }
   if (mesh.triangles.empty()) {
     throw RuntimeError("the level set has no surface at isovalue " + std::to_string(settings.meshing.isovalue));
@@ -328,10 +329,9 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
     drop_small_pieces(mesh, settings.min_piece_faces, cleanup, settings.min_piece_volume * voxel * voxel * voxel);
     r.removed_pieces += cleanup.removed_components;
   }
-  if (whole && mesh.triangles.size() > settings.max_faces) {
-    // Every vertex of the result is one of the input's: only the normals need making again. The
-    // decimation shows its progress, and warns if it falls short.
-    mesh = decimate(mesh, settings.max_faces);
+  if (whole) {
+    // The decimation shows its progress, and warns if it falls short.
+    if (mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
     volume::set_normals_from_gradient(level_set, mesh);
   } else if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
     log_warning("convert_vdb: " + std::to_string(mesh.triangles.size()) + " faces remain over the budget of " +
