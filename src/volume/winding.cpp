@@ -353,8 +353,6 @@ Vec3d voxel_centre(const VoxelBox& box, double voxel_size, std::int64_t x, std::
                static_cast<double>(box.origin[2] + z) * voxel_size);
 }
 
-bool disputed(std::uint8_t vote) { return InsideVotes::disputed(vote); }
-
 // The winding number at the points of a lattice `spacing` voxels apart, from the box's first
 // voxel, `size` points along each axis (X fastest), where `wanted(index)`; `store(index, value)`
 // takes each. Blocks of `block`^3 points share one traversal, and each block's box is that of
@@ -442,7 +440,7 @@ void settle_by_cell_corners(const io::Mesh& mesh, const WindingNumber& winding, 
   std::vector<std::uint8_t> by_corners(near_surface.size(), 0);
   tbb::parallel_for(std::int64_t(0), cells[2], [&](std::int64_t cz) {
     for_voxels_of_slab(cz, [&](std::size_t voxel, std::size_t cell) {
-      if (disputed(votes.votes[voxel]) && !near_surface[cell]) by_corners[cell] = 1;
+      if (InsideVotes::disputed(votes.votes[voxel]) && !near_surface[cell]) by_corners[cell] = 1;
     });
   });
   std::vector<std::uint8_t> wanted(static_cast<std::size_t>(corners[0] * corners[1] * corners[2]), 0);
@@ -479,7 +477,7 @@ void settle_by_cell_corners(const io::Mesh& mesh, const WindingNumber& winding, 
   tbb::parallel_for(std::int64_t(0), cells[2], [&](std::int64_t cz) {
     for_voxels_of_slab(cz, [&](std::size_t voxel, std::size_t cell) {
       std::uint8_t& vote = votes.votes[voxel];
-      if (!disputed(vote)) return;
+      if (!InsideVotes::disputed(vote)) return;
       const std::int8_t side = cell_side[cell];
       if (side >= 0) vote = side ? InsideVotes::kVoters : 0;
     });
@@ -500,7 +498,8 @@ std::uint64_t settle_ambiguous_votes(const io::Mesh& mesh, double voxel_size, In
   const WindingNumber winding(mesh);
   for (std::int64_t cell_size : {8, 4, 2}) settle_by_cell_corners(mesh, winding, voxel_size, cell_size, kMargin, votes);
   winding_on_lattice(
-      winding, votes.box, voxel_size, 1, votes.box.size, kVoxelBlock, [&](std::size_t voxel) { return disputed(votes.votes[voxel]); },
+      winding, votes.box, voxel_size, 1, votes.box.size, kVoxelBlock,
+      [&](std::size_t voxel) { return InsideVotes::disputed(votes.votes[voxel]); },
       [&](std::size_t voxel, double w) { votes.votes[voxel] = std::fabs(w) > 0.5 ? InsideVotes::kVoters : 0; });
   throw_if_interrupted();
   return ambiguous;
