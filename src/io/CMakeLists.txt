@@ -11,4 +11,4 @@ add_library(scatree_io STATIC
   skeleton_files.cpp
   usd_stage.cpp
 )
-target_link_libraries(scatree_io PUBLIC scatree_core scatree_skeleton PRIVATE CGAL::CGAL)
+target_link_libraries(scatree_io PUBLIC scatree_core scatree_skeleton PRIVATE CGAL::CGAL TBB::tbb)

@@ -1,5 +1,6 @@
 // Mesh writers, by hand: the formats are simple and fixed, and CGAL's writers carry no normals.
 #include <algorithm>
+#include <charconv>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -9,35 +10,13 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "io/mesh_files.h"
+#include "io/text_chunks.h"
 #include "io/usd_stage.h"
 
 namespace fs = std::filesystem;
 
 namespace scatree::io {
 namespace {
-
-// Text output through a buffer and snprintf: the C++ streams are slow for millions of numbers.
-class TextOut {
- public:
-  explicit TextOut(std::ofstream& out) : out_(out) { buffer_.reserve(1 << 20); }
-  ~TextOut() { flush(); }
-  template <class... Args>
-  void print(const char* format, Args... args) {
-    char line[160];
-    const int n = std::snprintf(line, sizeof(line), format, args...);
-    buffer_.append(line, static_cast<std::size_t>(std::min<int>(n, sizeof(line) - 1)));
-    if (buffer_.size() > (1 << 20)) flush();
-  }
-  void text(const std::string& s) { buffer_ += s; }
-  void flush() {
-    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-    buffer_.clear();
-  }
-
- private:
-  std::ofstream& out_;
-  std::string buffer_;
-};
 
 template <class T>
 void put(std::ofstream& out, T value) {
@@ -50,29 +29,46 @@ Vec3f face_normal(const Mesh& mesh, const Triangle& t) {
   return n.length() > 0 ? Vec3f(n.normalized()) : Vec3f(0.0f);
 }
 
-void write_obj(const Mesh& m, std::ofstream& file) {
-  TextOut out(file);
-  out.print("# scatree mesh: %zu vertices, %zu triangles\n", m.positions.size(), m.triangles.size());
-  if (m.colors.empty()) {
-    for (const Vec3f& p : m.positions) out.print("v %.9g %.9g %.9g\n", p.x, p.y, p.z);
-  } else {
-    // The common extension: v x y z r g b, colours in sRGB [0, 1].
-    for (std::size_t i = 0; i < m.positions.size(); ++i) {
-      const Vec3f& p = m.positions[i];
-      const Vec3f& c = m.colors[i];
-      out.print("v %.9g %.9g %.9g %.4f %.4f %.4f\n", p.x, p.y, p.z, linear_to_srgb(c.x), linear_to_srgb(c.y), linear_to_srgb(c.z));
+// Floats in the shortest form that reads back to the same float; formatted on every core.
+void write_obj(const Mesh& m, std::ofstream& out) {
+  out << "# scatree mesh: " << m.positions.size() << " vertices, " << m.triangles.size() << " triangles\n";
+  auto tuple = [](std::string& t, const char* tag, std::initializer_list<float> values) {
+    t += tag;
+    for (float v : values) t += ' ', append_number(t, v);
+  };
+  const bool colours = !m.colors.empty();
+  write_chunked(out, m.positions.size(), [&](std::string& t, std::size_t i) {
+    const Vec3f& p = m.positions[i];
+    tuple(t, "v", {p.x, p.y, p.z});
+    if (colours) {
+      // The common extension: v x y z r g b, colours in sRGB [0, 1].
+      char buffer[32];
+      for (float c : {m.colors[i].x, m.colors[i].y, m.colors[i].z}) {
+        t += ' ';
+        t.append(buffer, std::to_chars(buffer, buffer + sizeof(buffer), linear_to_srgb(c), std::chars_format::fixed, 4).ptr);
+      }
     }
-  }
-  for (const Vec2f& uv : m.uvs) out.print("vt %.9g %.9g\n", uv.x, uv.y);
-  for (const Vec3f& n : m.normals) out.print("vn %.9g %.9g %.9g\n", n.x, n.y, n.z);
-  const bool normals = !m.normals.empty(), uvs = !m.uvs.empty();
-  for (const Triangle& t : m.triangles) {
-    const unsigned a = t[0] + 1, b = t[1] + 1, c = t[2] + 1;
-    if (normals && uvs) out.print("f %u/%u/%u %u/%u/%u %u/%u/%u\n", a, a, a, b, b, b, c, c, c);
-    else if (normals) out.print("f %u//%u %u//%u %u//%u\n", a, a, b, b, c, c);
-    else if (uvs) out.print("f %u/%u %u/%u %u/%u\n", a, a, b, b, c, c);
-    else out.print("f %u %u %u\n", a, b, c);
-  }
+    t += '\n';
+  });
+  write_chunked(out, m.uvs.size(), [&](std::string& t, std::size_t i) { tuple(t, "vt", {m.uvs[i].x, m.uvs[i].y}), t += '\n'; });
+  write_chunked(out, m.normals.size(), [&](std::string& t, std::size_t i) {
+    tuple(t, "vn", {m.normals[i].x, m.normals[i].y, m.normals[i].z}), t += '\n';
+  });
+  // Each corner's position, UV and normal share its index: "a", "a/a", "a//a" or "a/a/a".
+  const char* corner = !m.normals.empty() ? (!m.uvs.empty() ? "/a/a" : "//a") : (!m.uvs.empty() ? "/a" : "");
+  write_chunked(out, m.triangles.size(), [&](std::string& t, std::size_t f) {
+    t += 'f';
+    for (std::uint32_t v : m.triangles[f]) {
+      const long long index = static_cast<long long>(v) + 1;
+      t += ' ';
+      append_number(t, index);
+      for (const char* c = corner; *c; ++c) {
+        if (*c == 'a') append_number(t, index);
+        else t += *c;
+      }
+    }
+    t += '\n';
+  });
 }
 
 void write_ply(const Mesh& m, std::ofstream& out) {
@@ -110,11 +106,17 @@ void write_stl(const Mesh& m, std::ofstream& out) {
   }
 }
 
-void write_off(const Mesh& m, std::ofstream& file) {
-  TextOut out(file);
-  out.print("OFF\n%zu %zu 0\n", m.positions.size(), m.triangles.size());
-  for (const Vec3f& p : m.positions) out.print("%.9g %.9g %.9g\n", p.x, p.y, p.z);
-  for (const Triangle& t : m.triangles) out.print("3 %u %u %u\n", t[0], t[1], t[2]);
+void write_off(const Mesh& m, std::ofstream& out) {
+  out << "OFF\n" << m.positions.size() << " " << m.triangles.size() << " 0\n";
+  write_chunked(out, m.positions.size(), [&](std::string& t, std::size_t i) {
+    const Vec3f& p = m.positions[i];
+    append_number(t, p.x), t += ' ', append_number(t, p.y), t += ' ', append_number(t, p.z), t += '\n';
+  });
+  write_chunked(out, m.triangles.size(), [&](std::string& t, std::size_t f) {
+    t += '3';
+    for (std::uint32_t v : m.triangles[f]) t += ' ', append_number(t, static_cast<long long>(v));
+    t += '\n';
+  });
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "io/text_chunks.h"
 
 namespace scatree::io {
 namespace {
@@ -16,29 +17,26 @@ namespace {
 // to the same float), arrays on one line each.
 class Usda {
  public:
-  void raw(std::string_view s) { text_ += s; }
-  void indent(int level) { text_.append(static_cast<std::size_t>(4 * level), ' '); }
-  void number(double v) {
-    char buffer[32];
-    const auto r = std::to_chars(buffer, buffer + sizeof(buffer), static_cast<float>(v));
-    text_.append(buffer, r.ptr);
-  }
-  void integer(long long v) {
-    char buffer[24];
-    const auto r = std::to_chars(buffer, buffer + sizeof(buffer), v);
-    text_.append(buffer, r.ptr);
-  }
+  Usda() = default;
+  explicit Usda(std::string& target) : text_(&target) {}
+  Usda(const Usda&) = delete;
+  Usda& operator=(const Usda&) = delete;
+  void raw(std::string_view s) { *text_ += s; }
+  void indent(int level) { text_->append(static_cast<std::size_t>(4 * level), ' '); }
+  void number(double v) { append_number(*text_, static_cast<float>(v)); }
+  void integer(long long v) { append_number(*text_, v); }
   template <class... T>
   void tuple(T... values) {
-    text_ += '(';
+    *text_ += '(';
     bool first = true;
-    ((text_ += first ? "" : ", ", number(values), first = false), ...);
-    text_ += ')';
+    ((*text_ += first ? "" : ", ", number(values), first = false), ...);
+    *text_ += ')';
   }
-  std::string& text() { return text_; }
+  std::string& text() { return *text_; }
 
  private:
-  std::string text_;
+  std::string own_;
+  std::string* text_ = &own_;
 };
 
 // One attribute of a prim at one time: its type, name, interpolation (or none) and value text.
@@ -47,17 +45,17 @@ struct Attr {
 };
 using Attrs = std::vector<Attr>;
 
-// Value text of an array: [each(0), each(1), ...].
+// Value text of an array: [each(0), each(1), ...], formatted on every core.
 template <class F>
 std::string array_text(std::size_t count, F each) {
-  Usda u;
-  u.raw("[");
-  for (std::size_t i = 0; i < count; ++i) {
-    if (i) u.raw(", ");
+  std::string out = "[";
+  chunked_text(0, count, [&](std::string& t, std::size_t i) {
+    if (i) t += ", ";
+    Usda u(t);
     each(u, i);
-  }
-  u.raw("]");
-  return std::move(u.text());
+  }, [&](const std::string& t) { out += t; });
+  out += ']';
+  return out;
 }
 
 std::string extent_text(const Vec3d& lo, const Vec3d& hi) {
