@@ -39,6 +39,25 @@ class Data {
     (void)lo, (void)hi;
     return false;
   }
+
+  // Work derived from this result that another node of the run may reuse, under a key naming the
+  // work and every setting it depends on; it lives as long as the result does. (Two convert_vdb
+  // nodes mesh one level set, one of them decimating: the second starts from the first's surface.)
+  std::shared_ptr<const void> derived(const std::string& key) const {
+    std::lock_guard<std::mutex> lock(derived_mutex_);
+    for (const auto& [k, value] : derived_) {
+      if (k == key) return value;
+    }
+    return nullptr;
+  }
+  void keep_derived(const std::string& key, std::shared_ptr<const void> value) const {
+    std::lock_guard<std::mutex> lock(derived_mutex_);
+    derived_.emplace_back(key, std::move(value));
+  }
+
+ private:
+  mutable std::mutex derived_mutex_;
+  mutable std::vector<std::pair<std::string, std::shared_ptr<const void>>> derived_;
 };
 
 using DataPtr = std::shared_ptr<const Data>;

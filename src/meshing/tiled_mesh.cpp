@@ -302,18 +302,28 @@ io::Mesh mesh_tiles(const volume::LevelSet& level_set, const std::vector<volume:
 
 }  // namespace
 
-io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& settings, TiledMeshReport* report) {
+io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& settings, TiledMeshReport* report,
+                        const MeshedSurface* reuse, std::shared_ptr<const MeshedSurface>* meshed) {
   TiledMeshReport local;
   TiledMeshReport& r = report ? *report : local;
   r = {};
+  if (reuse) {
+    r = reuse->report;
+    io::Mesh mesh = reuse->mesh;
+    if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
+    volume::set_normals_from_gradient(level_set, mesh);
+    return mesh;
+  }
   const std::vector<volume::SurfaceTile> tiles =
       volume::surface_tiles(level_set, settings.tile_voxels, settings.meshing.isovalue);
   std::uint64_t crossings = 0;
   for (const auto& t : tiles) crossings += t.crossing_edges;
-  const bool whole = settings.max_faces > 0 && 2 * crossings <= settings.whole_decimation_faces;
+  // Small enough to hold whole: stitched without normals, cleaned, decimated at once if there is a
+  // budget, and given its normals once at the end (each vertex's from its own position, so the
+  // same as the tiles would give it).
+  const bool whole = 2 * crossings <= settings.whole_decimation_faces;
   TiledMeshing per_tile = settings;
   if (whole) per_tile.max_faces = 0;
-  // Decimated whole, the mesh gets its normals at the end, once.
   io::Mesh mesh = mesh_tiles(level_set, tiles, per_tile, true, !whole, r);
   if (mesh.triangles.empty() && r.removed_pieces > 0) {
     // Every piece was small: clean_up keeps the largest, which only the whole mesh shows.
@@ -330,8 +340,9 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
     r.removed_pieces += cleanup.removed_components;
   }
   if (whole) {
+    if (meshed) *meshed = std::make_shared<const MeshedSurface>(MeshedSurface{mesh, r});
     // The decimation shows its progress, and warns if it falls short.
-    if (mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
+    if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
     volume::set_normals_from_gradient(level_set, mesh);
   } else if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
     log_warning("convert_vdb: " + std::to_string(mesh.triangles.size()) + " faces remain over the budget of " +

@@ -2,6 +2,8 @@
 // work and the result, never by the whole mesh at full resolution and its working copies.
 #pragma once
 
+#include <memory>
+
 #include <cstddef>
 
 #include "io/mesh.h"
@@ -46,6 +48,16 @@ struct TiledMeshReport {
 //   decimated last, as one mesh, and given normals then.
 // Tiles are meshed in parallel and stitched in order, so the result is the same at any thread
 // count. Throws RuntimeError when there is no surface.
-io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& settings, TiledMeshReport* report = nullptr);
+//
+// A surface of up to whole_decimation_faces goes through one MeshedSurface: stitched and cleaned,
+// without normals, before decimation. A caller meshing one level set twice with the same settings
+// but for max_faces (a full mesh and a decimated one) passes the first call's surface to the
+// second (`reuse`), which then skips the meshing; `meshed`, when given, receives it.
+struct MeshedSurface {
+  io::Mesh mesh;
+  TiledMeshReport report;
+};
+io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& settings, TiledMeshReport* report = nullptr,
+                        const MeshedSurface* reuse = nullptr, std::shared_ptr<const MeshedSurface>* meshed = nullptr);
 
 }  // namespace scatree::meshing

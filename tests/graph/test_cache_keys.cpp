@@ -363,3 +363,28 @@ TEST_F(CacheKeys, TwoIdenticalGrowthNodesInOneGraphStayApart) {
   const auto k = keys(twin);
   EXPECT_NE(k.at("tree"), k.at("tree2"));
 }
+
+// convert_vdb nodes on one level set share its surface when only their face budget differs: in
+// one graph, each gives the bytes it gives alone, and one with another setting is not served the
+// shared surface.
+TEST_F(CacheKeys, ConvertVdbNodesOnOneLevelSetGiveTheBytesTheyGiveAlone) {
+  const std::string ball = "\"ball\": {\"type\": \"sphere\", \"params\": {\"radius\": 0.5, \"voxel_size\": 0.02}}";
+  const std::map<std::string, std::string> variants{
+      {"full", "{}"},
+      {"budget", "{\"decimate_faces\": 2000}"},
+      {"coarse", "{\"adaptivity\": 0.6, \"decimate_faces\": 2000}"},
+  };
+  auto node = [](const std::string& name, const std::string& params) {
+    return "\"" + name + "\": {\"type\": \"convert_vdb\", \"inputs\": [\"ball\"], \"params\": " + params + "}";
+  };
+  std::string all = ball;
+  for (const auto& [name, params] : variants) all += ",\n" + node(name, params);
+  const auto together = cooked(graph_with(all), "", 1);
+  for (const auto& [name, params] : variants) {
+    SCOPED_TRACE(name);
+    const auto alone = cooked(graph_with(ball + ",\n" + node(name, params)), "", 1);
+    EXPECT_EQ(together.at(name), alone.at(name));
+  }
+  EXPECT_NE(together.at("full"), together.at("budget"));
+  EXPECT_NE(together.at("budget"), together.at("coarse"));
+}

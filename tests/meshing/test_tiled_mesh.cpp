@@ -247,3 +247,38 @@ TEST(TiledMesh, CavitiesUnderAVoxelAreDroppedAndLargerOnesKept) {
     EXPECT_NEAR(kept[1], all[2], 1e-9);
   }
 }
+
+// Two meshings of one level set, the second decimated (convert_vdb's mesh and render_mesh): the
+// second starts from the surface the first kept, and both come out bit for bit as they do alone.
+// The undecimated mesh, given its normals once at the end, also matches the per-tile path's.
+TEST(TiledMesh, ASurfaceKeptForReuseGivesTheSameMeshesAsMeshingAgain) {
+  volume::MeshingSettings settings;
+  settings.relax = 2;
+  settings.adaptivity = 0.2;
+  meshing::TiledMeshing s;
+  s.meshing = settings;
+  s.tile_voxels = 64;
+  auto same = [](const io::Mesh& a, const io::Mesh& b) {
+    EXPECT_TRUE(a.positions == b.positions);
+    EXPECT_TRUE(a.normals == b.normals);
+    EXPECT_TRUE(a.triangles == b.triangles);
+    EXPECT_FALSE(a.normals.empty());
+  };
+  std::shared_ptr<const meshing::MeshedSurface> kept;
+  meshing::TiledMeshReport first_report;
+  const io::Mesh full = meshing::mesh_level_set(tree_level_set(), s, &first_report, nullptr, &kept);
+  ASSERT_TRUE(kept);
+  EXPECT_TRUE(kept->mesh.normals.empty());
+  EXPECT_EQ(kept->mesh.triangles.size(), full.triangles.size());
+  same(full, meshing::mesh_level_set(tree_level_set(), s));
+  same(full, tiled(settings, 64));  // normals per tile, whole_decimation_faces 0
+
+  meshing::TiledMeshing decimated = s;
+  decimated.max_faces = 20000;
+  meshing::TiledMeshReport reused_report;
+  const io::Mesh from_kept = meshing::mesh_level_set(tree_level_set(), decimated, &reused_report, kept.get());
+  EXPECT_LE(from_kept.triangles.size(), 20000u);
+  same(from_kept, meshing::mesh_level_set(tree_level_set(), decimated));
+  EXPECT_EQ(reused_report.faces_before_decimation, first_report.faces_before_decimation);
+  EXPECT_EQ(reused_report.tiles, first_report.tiles);
+}
