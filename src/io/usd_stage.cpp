@@ -4,7 +4,10 @@
 #include <cctype>
 #include <charconv>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <ostream>
+#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -33,16 +36,38 @@ class Usda {
     *text_ += ')';
   }
   std::string& text() { return *text_; }
+  // With a sink, the text so far goes to it, and big values straight after, rather than being
+  // gathered whole: a hero tree's stage is gigabytes.
+  void sink(std::ostream* out) { sink_ = out; }
+  void big(const std::string& value) {
+    if (!sink_) {
+      *text_ += value;
+      return;
+    }
+    flush();
+    sink_->write(value.data(), static_cast<std::streamsize>(value.size()));
+  }
+  void flush() {
+    if (!sink_) return;
+    sink_->write(text_->data(), static_cast<std::streamsize>(text_->size()));
+    text_->clear();
+  }
 
  private:
   std::string own_;
   std::string* text_ = &own_;
+  std::ostream* sink_ = nullptr;
 };
 
-// One attribute of a prim at one time: its type, name, interpolation (or none) and value text.
+// One attribute of a prim at one time: its type, name, interpolation (or none) and value text,
+// made when it is written (so that only one attribute's text is held at a time).
 struct Attr {
-  std::string type, name, interpolation, value;
+  std::string type, name, interpolation;
+  std::function<std::string()> value;
 };
+std::function<std::string()> text_value(std::string text) {
+  return [text = std::move(text)] { return text; };
+}
 using Attrs = std::vector<Attr>;
 
 // Value text of an array: [each(0), each(1), ...], formatted on every core.
@@ -68,26 +93,29 @@ Attrs mesh_attrs(const Mesh& m) {
   Attrs a;
   Vec3d lo(0.0), hi(0.0);
   bounds_of(m.positions, lo, hi);
-  a.push_back({"float3[]", "extent", "", extent_text(lo, hi)});
-  a.push_back({"int[]", "faceVertexCounts", "", array_text(m.triangles.size(), [](Usda& u, std::size_t) { u.raw("3"); })});
-  a.push_back({"int[]", "faceVertexIndices", "",
-               array_text(m.triangles.size() * 3, [&](Usda& u, std::size_t i) { u.integer(m.triangles[i / 3][i % 3]); })});
+  a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
+  a.push_back({"int[]", "faceVertexCounts", "",
+               [&m] { return array_text(m.triangles.size(), [](Usda& u, std::size_t) { u.raw("3"); }); }});
+  a.push_back({"int[]", "faceVertexIndices", "", [&m] {
+                 return array_text(m.triangles.size() * 3, [&](Usda& u, std::size_t i) { u.integer(m.triangles[i / 3][i % 3]); });
+               }});
   if (!m.normals.empty()) {
-    a.push_back({"normal3f[]", "normals", "vertex", array_text(m.normals.size(), [&](Usda& u, std::size_t i) {
-                   u.tuple(m.normals[i].x, m.normals[i].y, m.normals[i].z);
-                 })});
+    a.push_back({"normal3f[]", "normals", "vertex", [&m] {
+                   return array_text(m.normals.size(), [&](Usda& u, std::size_t i) { u.tuple(m.normals[i].x, m.normals[i].y, m.normals[i].z); });
+                 }});
   }
-  a.push_back({"point3f[]", "points", "", array_text(m.positions.size(), [&](Usda& u, std::size_t i) {
-                 u.tuple(m.positions[i].x, m.positions[i].y, m.positions[i].z);
-               })});
+  a.push_back({"point3f[]", "points", "", [&m] {
+                 return array_text(m.positions.size(),
+                                   [&](Usda& u, std::size_t i) { u.tuple(m.positions[i].x, m.positions[i].y, m.positions[i].z); });
+               }});
   if (!m.uvs.empty()) {
     a.push_back({"texCoord2f[]", "primvars:st", "vertex",
-                 array_text(m.uvs.size(), [&](Usda& u, std::size_t i) { u.tuple(m.uvs[i].x, m.uvs[i].y); })});
+                 [&m] { return array_text(m.uvs.size(), [&](Usda& u, std::size_t i) { u.tuple(m.uvs[i].x, m.uvs[i].y); }); }});
   }
   if (!m.colors.empty()) {
-    a.push_back({"color3f[]", "primvars:displayColor", "vertex", array_text(m.colors.size(), [&](Usda& u, std::size_t i) {
-                   u.tuple(m.colors[i].x, m.colors[i].y, m.colors[i].z);
-                 })});
+    a.push_back({"color3f[]", "primvars:displayColor", "vertex", [&m] {
+                   return array_text(m.colors.size(), [&](Usda& u, std::size_t i) { u.tuple(m.colors[i].x, m.colors[i].y, m.colors[i].z); });
+                 }});
   }
   return a;
 }
@@ -97,9 +125,11 @@ Attrs bark_attrs(const UsdStage& stage) {
   for (const UsdPrimvar& v : stage.bark_primvars) {
     const std::string name = "primvars:" + usd_prim_name(v.name);
     if (v.floats.empty()) {
-      a.push_back({"int[]", name, "vertex", array_text(v.ints.size(), [&](Usda& u, std::size_t i) { u.integer(v.ints[i]); })});
+      a.push_back({"int[]", name, "vertex",
+                   [&v] { return array_text(v.ints.size(), [&](Usda& u, std::size_t i) { u.integer(v.ints[i]); }); }});
     } else {
-      a.push_back({"float[]", name, "vertex", array_text(v.floats.size(), [&](Usda& u, std::size_t i) { u.number(v.floats[i]); })});
+      a.push_back({"float[]", name, "vertex",
+                   [&v] { return array_text(v.floats.size(), [&](Usda& u, std::size_t i) { u.number(v.floats[i]); }); }});
     }
   }
   return a;
@@ -109,50 +139,60 @@ Attrs instancer_attrs(const Instances& s) {
   Attrs a;
   Vec3d lo(0.0), hi(0.0);
   instances_bounds(s, lo, hi);
-  a.push_back({"float3[]", "extent", "", extent_text(lo, hi)});
-  a.push_back({"int[]", "protoIndices", "", array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.prototype[i]); })});
-  a.push_back({"point3f[]", "positions", "", array_text(s.size(), [&](Usda& u, std::size_t i) {
-                 u.tuple(s.positions[i].x, s.positions[i].y, s.positions[i].z);
-               })});
+  a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
+  a.push_back({"int[]", "protoIndices", "",
+               [&s] { return array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.prototype[i]); }); }});
+  a.push_back({"point3f[]", "positions", "", [&s] {
+                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.positions[i].x, s.positions[i].y, s.positions[i].z); });
+               }});
   // USD writes a quaternion real part first: (w, x, y, z).
-  a.push_back({"quath[]", "orientations", "", array_text(s.size(), [&](Usda& u, std::size_t i) {
-                 const auto& q = s.orientations[i];
-                 u.tuple(q[3], q[0], q[1], q[2]);
-               })});
-  a.push_back({"float3[]", "scales", "",
-               array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.scales[i], s.scales[i], s.scales[i]); })});
+  a.push_back({"quath[]", "orientations", "", [&s] {
+                 return array_text(s.size(), [&](Usda& u, std::size_t i) {
+                   const auto& q = s.orientations[i];
+                   u.tuple(q[3], q[0], q[1], q[2]);
+                 });
+               }});
+  a.push_back({"float3[]", "scales", "", [&s] {
+                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.scales[i], s.scales[i], s.scales[i]); });
+               }});
   // Per-instance primvars of a PointInstancer take vertex interpolation: one value per instance.
-  a.push_back({"color3f[]", "primvars:displayColor", "vertex", array_text(s.size(), [&](Usda& u, std::size_t i) {
-                 u.tuple(s.colors[i].x, s.colors[i].y, s.colors[i].z);
-               })});
-  a.push_back({"int[]", "primvars:tree_id", "vertex", array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.tree[i]); })});
+  a.push_back({"color3f[]", "primvars:displayColor", "vertex", [&s] {
+                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.colors[i].x, s.colors[i].y, s.colors[i].z); });
+               }});
+  a.push_back({"int[]", "primvars:tree_id", "vertex",
+               [&s] { return array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.tree[i]); }); }});
   return a;
 }
 
 Attrs curves_attrs(const skeleton::Skeleton& s) {
   // One linear curve per unbranched run, from a root or branching node along single children.
-  std::vector<std::size_t> points, counts;
+  auto points = std::make_shared<std::vector<std::size_t>>();
+  auto counts = std::make_shared<std::vector<std::size_t>>();
   for (const auto& run : s.runs()) {
-    for (std::int32_t node : run) points.push_back(static_cast<std::size_t>(node));
-    counts.push_back(run.size());
+    for (std::int32_t node : run) points->push_back(static_cast<std::size_t>(node));
+    counts->push_back(run.size());
   }
   Vec3d lo(0.0), hi(0.0);
-  if (!points.empty()) lo = Vec3d(1e300), hi = Vec3d(-1e300);
-  for (std::size_t k : points) {
+  if (!points->empty()) lo = Vec3d(1e300), hi = Vec3d(-1e300);
+  for (std::size_t k : *points) {
     const double r = s.radius.empty() ? 0.0 : s.radius[k];
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], s.positions[k][a] - r), hi[a] = std::max(hi[a], s.positions[k][a] + r);
   }
   Attrs a;
-  a.push_back({"float3[]", "extent", "", extent_text(lo, hi)});
-  a.push_back({"int[]", "curveVertexCounts", "",
-               array_text(counts.size(), [&](Usda& u, std::size_t i) { u.integer(static_cast<long long>(counts[i])); })});
-  a.push_back({"point3f[]", "points", "", array_text(points.size(), [&](Usda& u, std::size_t i) {
-                 const Vec3d& p = s.positions[points[i]];
-                 u.tuple(p.x, p.y, p.z);
-               })});
-  a.push_back({"float[]", "widths", "vertex", array_text(points.size(), [&](Usda& u, std::size_t i) {
-                 u.number(s.radius.empty() ? 0.0 : 2.0 * s.radius[points[i]]);
-               })});
+  a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
+  a.push_back({"int[]", "curveVertexCounts", "", [counts] {
+                 return array_text(counts->size(), [&](Usda& u, std::size_t i) { u.integer(static_cast<long long>((*counts)[i])); });
+               }});
+  a.push_back({"point3f[]", "points", "", [&s, points] {
+                 return array_text(points->size(), [&](Usda& u, std::size_t i) {
+                   const Vec3d& p = s.positions[(*points)[i]];
+                   u.tuple(p.x, p.y, p.z);
+                 });
+               }});
+  a.push_back({"float[]", "widths", "vertex", [&s, points] {
+                 return array_text(points->size(),
+                                   [&](Usda& u, std::size_t i) { u.number(s.radius.empty() ? 0.0 : 2.0 * s.radius[(*points)[i]]); });
+               }});
   return a;
 }
 
@@ -166,15 +206,15 @@ void emit(Usda& u, int level, const std::vector<Attrs>& samples, const std::vect
     }
   }
   for (const Attr* first : order) {
-    std::vector<const std::string*> values;
-    static const std::string kEmpty = "[]";
+    // Only this attribute's values are made, once per sample, and dropped once written.
+    std::vector<std::string> values;
     for (const Attrs& attrs : samples) {
       const auto it = std::find_if(attrs.begin(), attrs.end(), [&](const Attr& a) { return a.name == first->name; });
-      values.push_back(it == attrs.end() ? &kEmpty : &it->value);
+      values.push_back(it == attrs.end() ? std::string("[]") : it->value());
     }
-    const bool constant = std::all_of(values.begin(), values.end(), [&](const std::string* v) { return *v == *values[0]; });
+    const bool constant = std::all_of(values.begin(), values.end(), [&](const std::string& v) { return v == values[0]; });
     u.indent(level), u.raw(first->type), u.raw(" "), u.raw(first->name);
-    if (constant) u.raw(" = "), u.raw(*values[0]);
+    if (constant) u.raw(" = "), u.big(values[0]);
     if (!first->interpolation.empty()) {
       u.raw(" (\n"), u.indent(level + 1), u.raw("interpolation = \""), u.raw(first->interpolation), u.raw("\"\n"), u.indent(level),
           u.raw(")");
@@ -183,7 +223,7 @@ void emit(Usda& u, int level, const std::vector<Attrs>& samples, const std::vect
     if (constant) continue;
     u.indent(level), u.raw(first->type), u.raw(" "), u.raw(first->name), u.raw(".timeSamples = {\n");
     for (std::size_t k = 0; k < values.size(); ++k) {
-      u.indent(level + 1), u.number(times[k]), u.raw(": "), u.raw(*values[k]), u.raw(",\n");
+      u.indent(level + 1), u.number(times[k]), u.raw(": "), u.big(values[k]), u.raw(",\n");
     }
     u.indent(level), u.raw("}\n");
   }
@@ -221,10 +261,11 @@ const Instances* prototypes_of(const std::vector<UsdStage>& samples) {
   return first;
 }
 
-std::string stage_text(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps) {
+void write_stage(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps, std::ostream& out) {
   const UsdStage& base = samples.front();
   const std::string root = usd_prim_name(base.root);
   Usda u;
+  u.sink(&out);
   header(u, root, base.meters_per_unit, times, fps);
   u.raw("def Xform \""), u.raw(root), u.raw("\" (\n    kind = \"component\"\n)\n{\n");
   std::vector<Attrs> bark, leaves, curves;
@@ -272,7 +313,13 @@ std::string stage_text(const std::vector<UsdStage>& samples, const std::vector<d
     u.raw("        uniform token type = \"linear\"\n        uniform token wrap = \"nonperiodic\"\n    }\n");
   }
   u.raw("}\n");
-  return std::move(u.text());
+  u.flush();
+}
+
+std::string stage_text(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps) {
+  std::ostringstream out;
+  write_stage(samples, times, fps, out);
+  return std::move(out).str();
 }
 
 void check_stage(const UsdStage& stage) {
@@ -285,11 +332,12 @@ void check_stage(const UsdStage& stage) {
   }
 }
 
-void write_text_file(const std::string& text, const std::filesystem::path& path) {
+void write_stage_file(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps,
+                      const std::filesystem::path& path) {
   AtomicFile file(path);
   {
     std::ofstream out(file.temporary_path(), std::ios::binary);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    write_stage(samples, times, fps, out);
     out.close();
     if (!out) throw RuntimeError("cannot write " + path.string());
   }
@@ -312,7 +360,10 @@ std::string usd_stage_text(const UsdStage& stage) {
   return stage_text({stage}, {}, 0.0);
 }
 
-void write_usd_stage(const UsdStage& stage, const std::filesystem::path& path) { write_text_file(usd_stage_text(stage), path); }
+void write_usd_stage(const UsdStage& stage, const std::filesystem::path& path) {
+  check_stage(stage);
+  write_stage_file({stage}, {}, 0.0, path);
+}
 
 std::string usd_animation_text(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps) {
   if (samples.empty() || samples.size() != times.size()) throw RuntimeError("internal: a USD animation needs one time per sample");
@@ -323,16 +374,20 @@ std::string usd_animation_text(const std::vector<UsdStage>& samples, const std::
 
 void write_usd_animation(const std::vector<UsdStage>& samples, const std::vector<double>& times, double fps,
                          const std::filesystem::path& path) {
-  write_text_file(usd_animation_text(samples, times, fps), path);
+  if (samples.empty() || samples.size() != times.size()) throw RuntimeError("internal: a USD animation needs one time per sample");
+  for (const UsdStage& s : samples) check_stage(s);
+  if (!std::is_sorted(times.begin(), times.end())) throw RuntimeError("internal: USD time samples out of order");
+  write_stage_file(samples, times, fps, path);
 }
 
 void write_usd_mesh(const Mesh& mesh, const std::string& name, std::ostream& out) {
   Usda u;
+  u.sink(&out);
   header(u, name, 1.0, {}, 0.0);
   u.raw("def Mesh \""), u.raw(name), u.raw("\"\n{\n");
   emit(u, 1, {mesh_attrs(mesh)}, {});
   u.raw("    uniform token orientation = \"rightHanded\"\n    uniform token subdivisionScheme = \"none\"\n}\n");
-  out.write(u.text().data(), static_cast<std::streamsize>(u.text().size()));
+  u.flush();
 }
 
 }  // namespace scatree::io
