@@ -52,14 +52,19 @@ CANDIDATES = {
     "preview (before)": v(PREVIEW, count=40, adaptive=1),
     "preview": PREVIEW,
     "preview L2 e1.0": v(PREVIEW, light=2, error_bound=1.0),
+    "preview max_reuse 0.1": v(PREVIEW, radiosity="maximum_reuse 0.1"),
+    "preview max_reuse 0.05": v(PREVIEW, radiosity="maximum_reuse 0.05"),
+    "preview single": v(PREVIEW, single=True),
+    "preview single max_reuse 0.1": v(PREVIEW, single=True, radiosity="maximum_reuse 0.1"),
 }
 
 
 def scene(text, c, role):
     """The frame's scene with candidate c's settings, for role pre (the prepass), strip or single."""
     pretrace = "pretrace_start 1 pretrace_end 1" if role == "strip" else "pretrace_start 0.08 pretrace_end %g" % c["pe"]
-    rad = "radiosity { count %d error_bound %g recursion_limit 1 %s nearest_count %d low_error_factor 0.5%s }" % (
-        c["count"], c["error_bound"], pretrace, c["nearest_count"], " always_sample off" if role == "strip" else "")
+    rad = "radiosity { count %d error_bound %g recursion_limit 1 %s nearest_count %d low_error_factor 0.5%s%s }" % (
+        c["count"], c["error_bound"], pretrace, c["nearest_count"], " always_sample off" if role == "strip" else "",
+        (" " + c["radiosity"]) if c.get("radiosity") else "")
     out, n = re.subn(r"radiosity \{[^}]*\}", rad, text, count=1)
     if n != 1:
         raise SystemExit("no radiosity block in the scene")
