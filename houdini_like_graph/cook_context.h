@@ -29,7 +29,7 @@ struct Limits {
 };
 
 // What a whole run shares with the nodes it cooks: the graph's frame range and content hash, and
-// the work output nodes hand back to run after every frame has cooked (renders, --jobs at a time)
+// the work output nodes hand back to run beside the cooks (renders, --jobs at a time)
 // and the groups of files they finish with (contact sheets).
 struct RunShared {
   int frame_start = 1, frame_end = 1;  // the graph's "frames", whatever --frame asks for
@@ -40,6 +40,9 @@ struct RunShared {
   // removed, once the deferred work is done or the run ends.
   std::map<std::string, std::shared_ptr<void>> held;
   std::vector<std::pair<std::string, std::function<void()>>> jobs;  // (label, job)
+  // Set by a run that renders: deferred work goes here instead, and starts while later frames
+  // still cook.
+  std::function<void(std::string, std::function<void()>)> submit;
   struct Group {
     std::vector<std::filesystem::path> files;
     // Returns the files it wrote (for the report).
@@ -112,8 +115,12 @@ class CookContext {
   }
   // A frame out of date that this run leaves to the render stage.
   void leave_for_render() { ++shared_->frames_left; }
-  // Work to run once every frame has cooked, in parallel with other deferred work.
-  void defer(std::string label, std::function<void()> job) { shared_->jobs.emplace_back(std::move(label), std::move(job)); }
+  // Work to run after this cook (a render), --jobs at a time beside other deferred work and the
+  // cooks of later frames; the run ends once all of it is done.
+  void defer(std::string label, std::function<void()> job) {
+    if (shared_->submit) shared_->submit(std::move(label), std::move(job));
+    else shared_->jobs.emplace_back(std::move(label), std::move(job));
+  }
   // Adds `file` to group `key`; after the deferred work, `finish` runs once with all of them and
   // returns the files it wrote.
   void collect(const std::string& key, std::filesystem::path file,

@@ -4,11 +4,13 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
-#include <mutex>
-#include <thread>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <mutex>
 #include <set>
 #include <stdexcept>
+#include <thread>
 
 #include "core/atomic_file.h"
 #include "core/interrupt.h"
@@ -47,6 +49,90 @@ Evaluator::Evaluator(const Graph& graph, RunOptions options) : graph_(graph), op
     inputs_.add(graph_.display_path);
   }
 }
+// Deferred work (renders), --jobs at a time, from the moment the first is handed in: the frames
+// that follow cook meanwhile. The first failure stops the rest; finish() waits for what is left.
+class Evaluator::Deferred {
+ public:
+  explicit Deferred(int workers) : workers_(std::max(1, workers)) {}
+  ~Deferred() { join(); }
+  void submit(std::string label, std::function<void()> job) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.emplace_back(std::move(label), std::move(job));
+    ++submitted_;
+    if (threads_.size() < static_cast<std::size_t>(workers_)) threads_.emplace_back([this] { work(); });
+    changed_.notify_one();
+  }
+  bool failed() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return static_cast<bool>(failure_);
+  }
+  // No more work comes: runs what is queued, waits for it, and rethrows the first failure.
+  void finish() {
+    join();
+    if (failure_) std::rethrow_exception(failure_);
+  }
+  // The run failed while cooking: what is queued is dropped, and what runs is waited for (the
+  // caller has cancelled it).
+  void abandon() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.clear();
+    }
+    join();
+  }
+
+ private:
+  void join() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = true;
+    }
+    changed_.notify_all();
+    for (auto& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+  }
+  void work() {
+    for (;;) {
+      std::pair<std::string, std::function<void()>> job;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return failure_ || closed_ || !queue_.empty(); });
+        if (failure_ || queue_.empty()) return;
+        job = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      try {
+        const auto begin = std::chrono::steady_clock::now();
+        job.second();
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+        char line[96];
+        std::size_t done = 0, submitted = 0;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          done = ++done_, submitted = submitted_;
+        }
+        std::snprintf(line, sizeof(line), " in %.2f s (%zu of %zu)", seconds, done, submitted);
+        log_info(job.first + line);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!failure_) failure_ = std::current_exception();
+        changed_.notify_all();
+        return;
+      }
+    }
+  }
+
+  const int workers_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<std::pair<std::string, std::function<void()>>> queue_;
+  std::vector<std::thread> threads_;
+  std::size_t submitted_ = 0, done_ = 0;
+  bool closed_ = false;
+  std::exception_ptr failure_;
+};
+
 Evaluator::~Evaluator() = default;
 
 void Evaluator::plan() {
@@ -423,6 +509,12 @@ void Evaluator::run_deferred() {
     jobs.clear();
   }
   if (!sheets) shared_.groups.clear();
+  if (deferred_) {
+    // The renders started while the frames cooked; the rest run now.
+    shared_.submit = nullptr;
+    std::unique_ptr<Deferred> deferred = std::move(deferred_);
+    deferred->finish();
+  }
   if (!jobs.empty()) {
     const int workers = std::max(1, std::min<int>(options_.jobs > 0 ? options_.jobs : 1, static_cast<int>(jobs.size())));
     std::atomic<std::size_t> next{0}, done{0};
@@ -480,14 +572,32 @@ json Evaluator::written_files() const {
 json Evaluator::run() {
   if (!planned_) plan();
   const auto start = std::chrono::steady_clock::now();
-  for (std::size_t f = 0; f < frames_.size(); ++f) {
-    for (const GraphNode* node : outputs_) cook(*instances_.at({node->name, frames_[f]}));
-    // Results no later frame needs are released; outputs named with --node stay for result_of().
-    for (auto it = results_.begin(); it != results_.end();) {
-      const auto use = last_use_.find(it->first);  // results cooked only for their bounds have none
-      const bool kept = (use != last_use_.end() && use->second > f) || (!options_.outputs.empty() && f + 1 == frames_.size());
-      it = kept ? std::next(it) : results_.erase(it);
+  if (shared_.renders) {
+    deferred_ = std::make_unique<Deferred>(options_.jobs > 0 ? options_.jobs : 1);
+    shared_.submit = [this](std::string label, std::function<void()> job) { deferred_->submit(std::move(label), std::move(job)); };
+  }
+  try {
+    for (std::size_t f = 0; f < frames_.size() && !(deferred_ && deferred_->failed()); ++f) {
+      for (const GraphNode* node : outputs_) cook(*instances_.at({node->name, frames_[f]}));
+      // Results no later frame needs are released; outputs named with --node stay for result_of().
+      for (auto it = results_.begin(); it != results_.end();) {
+        const auto use = last_use_.find(it->first);  // results cooked only for their bounds have none
+        const bool kept = (use != last_use_.end() && use->second > f) || (!options_.outputs.empty() && f + 1 == frames_.size());
+        it = kept ? std::next(it) : results_.erase(it);
+      }
     }
+  } catch (...) {
+    // A cook failed (or was interrupted): the renders under way stop, and are waited for, before
+    // the error goes on.
+    if (deferred_) {
+      const bool own = !interrupted();
+      if (own) cancel_work();
+      deferred_->abandon();
+      if (own) clear_cancellation();
+      deferred_.reset();
+      shared_.submit = nullptr;
+    }
+    throw;
   }
   run_deferred();
   for (auto& [key, finish] : shared_.finishers) {

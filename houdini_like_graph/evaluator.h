@@ -81,6 +81,8 @@ class Evaluator {
   const Graph& graph_;
   RunOptions options_;
   void run_deferred();
+  class Deferred;  // the renders, run while the frames cook
+  std::unique_ptr<Deferred> deferred_;
   nlohmann::json written_files() const;
   std::vector<std::string> finished_files_;  // written by the groups (contact sheets)
   RunShared shared_;

@@ -50,7 +50,7 @@ NodeSpec declare_rop_povray() {
                 "one shared include (mesh2 with normals and UVs), a procedural bark, double-sided translucent leaves, a "
                 "ground disc that catches the shadow, a key area light without jitter and the sky through radiosity. The "
                 "camera orbits `degrees` over the graph's frame range, fitted to the tree's bounding box (`framing`). "
-                "Frames render after cooking, --jobs at a time, one POV-Ray thread per process (the same bytes on every run); "
+                "A frame renders once it has cooked, while later frames cook, --jobs at a time, one POV-Ray thread per process (the same bytes on every run); a cook that fails stops the renders under way; "
                 "a frame of several `strips` renders them as separate processes after a shared radiosity prepass, as many "
                 "at once as --threads allows, so one frame uses every core and its bytes still depend on the graph alone. "
                 "POV-Ray's progress shows on the console; each EXR gets scatree:graph, scatree:seed, scatree:frame, "

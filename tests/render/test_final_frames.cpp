@@ -416,3 +416,31 @@ TEST_F(FinalFrames, APreviewFrameParsesABarkWithinItsOwnFaceBudget) {
   EXPECT_GT(preview_faces, budget / 2);
   EXPECT_LE(preview_faces, budget);
 }
+
+// Frames render while later frames cook. A cook that fails on frame 2 stops frame 1's render
+// under way: the run fails with the cook's error, and no POV-Ray, scene, include or frame is left.
+TEST_F(FinalFrames, ACookThatFailsStopsTheRendersUnderWayAndLeavesNothingBehind) {
+  test::write_text(dir_ / "leaf1.obj", "v 0 1 0\nv 0.3 1 0\nv 0 1.3 0\nf 1 2 3\n");
+  test::write_text(dir_ / "leaf2.obj", "v 0 1 0\nf 1 2 3\n");  // a face with vertices the file does not have
+  test::write_text(dir_ / "g.json", R"({
+  "format": "scatree-graph/1",
+  "frames": [1, 2],
+  "nodes": {
+    "ball": {"type": "sphere", "params": {"center": [0, 1, 0], "radius": 0.6, "voxel_size": 0.02}},
+    "bark": {"type": "convert_vdb", "inputs": ["ball"]},
+    "leaf": {"type": "file_mesh", "params": {"path": "leaf$F.obj"}},
+    "turntable": {"type": "rop_povray", "inputs": {"mesh": "bark", "leaves": "leaf"},
+                  "params": {"path": "out/t.$F4.exr", "resolution": [960, 540], "quality": "final"}}
+  }
+}
+)");
+  const auto result = test::run_scatree({"run", (dir_ / "g.json").string(), "--jobs", "1"});
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("leaf2.obj"), std::string::npos) << result.err;
+  EXPECT_EQ(processes_mentioning(dir_.string()), 0);
+  std::vector<std::string> left;
+  if (fs::exists(dir_ / "out")) {
+    for (const auto& entry : fs::directory_iterator(dir_ / "out")) left.push_back(entry.path().filename().string());
+  }
+  EXPECT_TRUE(left.empty()) << left.front();
+}
