@@ -316,11 +316,23 @@ volume::LevelSet skeleton_to_level_set(const skeleton::Skeleton& tree, const Tub
 
   std::vector<double> radius(tree.size());
   std::size_t clamped = 0;
+  double widest = 0.0;
   for (std::size_t i = 0; i < tree.size(); ++i) {
     radius[i] = std::max(static_cast<double>(tree.radius[i]), floor_radius);
     clamped += radius[i] > tree.radius[i];
+    widest = std::max(widest, radius[i]);
   }
   const double fillet = settings.fillet;
+  // Bricks are keyed by 21 bits an axis (below), so what the band reaches must lie within 2^25
+  // voxels of the origin.
+  {
+    Vec3d lo(tree.positions.front()), hi(lo);
+    for (const Vec3d& p : tree.positions) {
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    }
+    const double margin = widest + background + 1.25 * std::max(fillet, 0.0) + 2 * vs;
+    volume::check_voxel_reach(lo, hi, margin, vs, "the skeleton's level set", static_cast<double>(1 << 20) * kBrick - 2 * kBrick);
+  }
   std::vector<Segment> segments;
   for (std::size_t i = 0; i < tree.size(); ++i) {
     const std::int32_t p = tree.parent[i];

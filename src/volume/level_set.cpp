@@ -341,4 +341,15 @@ void check_voxel_budget(double nx, double ny, double nz, std::uint64_t max_voxel
   }
 }
 
+void check_voxel_reach(const Vec3d& lo, const Vec3d& hi, double margin, double voxel_size, const std::string& what,
+                       double farthest) {
+  double reach = 0.0;
+  for (int a = 0; a < 3; ++a) reach = std::max({reach, std::fabs(lo[a]) + margin, std::fabs(hi[a]) + margin});
+  const double voxels = reach / voxel_size;
+  if (!(voxels <= farthest)) {
+    throw RuntimeError(what + " reaches " + format_number(std::floor(voxels)) + " voxels from the origin, past the " +
+                       format_number(farthest) + " its grid can reach; use a larger voxel size, or move it nearer the origin");
+  }
+}
+
 }  // namespace scatree::volume

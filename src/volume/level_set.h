@@ -53,4 +53,13 @@ double sample_distance(const LevelSet& level_set, const Vec3d& position);
 // Throws RuntimeError when a box of `dimensions` voxels exceeds the budget.
 void check_voxel_budget(double nx, double ny, double nz, std::uint64_t max_voxels, const std::string& what);
 
+// The farthest a level set's voxels may lie from the origin, in voxels along an axis: OpenVDB
+// indexes them with 32-bit integers, and its node arithmetic needs room above.
+constexpr double kFarthestVoxel = 1073741824.0;  // 2^30
+// Throws RuntimeError, before anything is allocated, when the box [lo, hi] grown by `margin`
+// (world units) reaches farther than `farthest` voxels of `voxel_size` from the origin; otherwise a
+// grid's integer coordinates would wrap, and the level set come out empty or elsewhere.
+void check_voxel_reach(const Vec3d& lo, const Vec3d& hi, double margin, double voxel_size, const std::string& what,
+                       double farthest = kFarthestVoxel);
+
 }  // namespace scatree::volume

@@ -57,6 +57,7 @@ LevelSet mesh_to_level_set(const io::Mesh& mesh, const MeshToVolumeSettings& set
       hi[a] = std::max<double>(hi[a], p[a]);
     }
   }
+  check_voxel_reach(lo, hi, extra + (hw + 3) * vs, vs, "the mesh's level set");
   VoxelBox box;
   for (int a = 0; a < 3; ++a) {
     const std::int64_t first = static_cast<std::int64_t>(std::floor((lo[a] - extra) / vs)) - hw - 2;

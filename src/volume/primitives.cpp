@@ -56,6 +56,7 @@ LevelSet level_set_from_distance(const std::function<double(const Vec3d&)>& dist
   const double vs = spec.voxel_size;
   const float background = static_cast<float>(spec.half_width * vs);
   const int pad = spec.half_width + 1;
+  check_voxel_reach(bounds.min, bounds.max, (pad + 1) * vs, vs, what);
   const openvdb::Coord lo(static_cast<int>(std::floor(bounds.min.x / vs)) - pad,
                           static_cast<int>(std::floor(bounds.min.y / vs)) - pad,
                           static_cast<int>(std::floor(bounds.min.z / vs)) - pad);

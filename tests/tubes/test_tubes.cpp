@@ -259,6 +259,32 @@ TEST(Tubes, BadSkeletonsAndBudgetsAreRefused) {
   }
 }
 
+// Far from the origin, as far as the voxelizer reaches, a capsule keeps its volume; past that it is
+// refused (it came out empty, silently, when its bricks' keys overflowed).
+TEST(Tubes, FarFromTheOriginACapsuleKeepsItsVolumeOrIsRefused) {
+  auto capsule_at = [](double x) {
+    skeleton::Skeleton s;
+    s.add_node(Vec3d(x, 0, 0), -1, false, 0, 0);
+    s.add_node(Vec3d(x + 0.3, 0.8, -0.2), 0, false, 0, 1);
+    s.radius = {0.1f, 0.1f};
+    return s;
+  };
+  tubes::TubeSettings settings;
+  settings.grid.voxel_size = 0.01;
+  const double length = Vec3d(0.3, 0.8, -0.2).length();
+  const double want = M_PI * 0.01 * length + 4.0 / 3.0 * M_PI * 0.001;
+  // 2^25 voxels of 0.01 is 335,544 units; 300,000 is within reach (and exact in float).
+  EXPECT_NEAR(tubes::skeleton_to_level_set(capsule_at(300000), settings).volume() / want, 1.0, 0.01);
+  EXPECT_NEAR(tubes::skeleton_to_level_set(capsule_at(-300000), settings).volume() / want, 1.0, 0.01);
+  try {
+    tubes::skeleton_to_level_set(capsule_at(400000), settings);
+    FAIL() << "a capsule past the voxelizer's reach should be refused";
+  } catch (const RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("the skeleton's level set reaches"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("voxels from the origin"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Tubes, FilletsAddCollarsAtForksOnlyAndKeepTheMeshClosed) {
   const skeleton::Skeleton tree = small_tree();
   tubes::TubeSettings plain;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "meshing/soup_repair.h"
 #include "sampling/scatter.h"
@@ -55,6 +56,31 @@ TEST(Primitives, TheVoxelBudgetRefusesBeforeAllocating) {
   } catch (const RuntimeError& e) {
     EXPECT_NE(std::string(e.what()).find("over the budget of 1000000"), std::string::npos) << e.what();
   }
+}
+
+// A shape past the 2^30 voxels a level set can index is refused before anything is allocated: its
+// grid coordinates would wrap (a small sphere 1e6 units out at voxel 1e-4 came out empty).
+TEST(Primitives, ShapesPastTheGridsReachAreRefused) {
+  auto refused = [](const std::function<void()>& make) {
+    try {
+      make();
+      return std::string("(made)");
+    } catch (const RuntimeError& e) {
+      return std::string(e.what());
+    }
+  };
+  const std::string sphere = refused([] { volume::make_sphere(Vec3d(1e6, 0, 0), 0.01, grid(1e-4)); });
+  EXPECT_NE(sphere.find("reaches 1000000"), std::string::npos) << sphere;
+  EXPECT_NE(sphere.find("voxels from the origin, past the 1073741824 its grid can reach"), std::string::npos) << sphere;
+  io::Mesh tetra;
+  tetra.positions = {Vec3f(0, 0, -1e6f), Vec3f(0.01f, 0, -1e6f), Vec3f(0, 0.01f, -1e6f), Vec3f(0, 0, 0.01f - 1e6f)};
+  tetra.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  volume::MeshToVolumeSettings settings;
+  settings.grid = grid(1e-4);
+  const std::string mesh = refused([&] { volume::mesh_to_level_set(tetra, settings); });
+  EXPECT_NE(mesh.find("the mesh's level set reaches"), std::string::npos) << mesh;
+  // Within reach, the same sphere is made.
+  EXPECT_GT(volume::make_sphere(Vec3d(1e4, 0, 0), 0.01, grid(1e-4)).active_voxels(), 0u);
 }
 
 TEST(Operations, CsgReshapeAndTransformKeepAnalyticVolumes) {
