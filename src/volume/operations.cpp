@@ -5,6 +5,7 @@
 #include <openvdb/tools/LevelSetFilter.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -95,6 +96,17 @@ LevelSet transform_level_set(const LevelSet& input, const Mat44d& m) {
     for (int c = 0; c < 4; ++c) matrix(r, c) = m[r][c];
   const double scale = std::cbrt(std::fabs(m.determinant()));
   if (!(scale > 0.0)) throw RuntimeError("the transform flattens the level set (zero scale)");
+  // Where the active voxels go, within the reach of the result's grid (resampling far out wraps
+  // its coordinates, or runs for ever).
+  if (const Bounds b = input.bounds(); b.valid) {
+    Vec3d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3d p((corner & 1) ? b.max.x : b.min.x, (corner & 2) ? b.max.y : b.min.y, (corner & 4) ? b.max.z : b.min.z);
+      const Vec3d q = p * m;  // row vectors, as the matrix is applied below
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], q[a]), hi[a] = std::max(hi[a], q[a]);
+    }
+    check_voxel_reach(lo, hi, 2 * source->background() * scale, source->voxelSize()[0] * scale, "the transformed level set");
+  }
   auto moved = source->deepCopy();
   openvdb::math::Transform::Ptr xform = source->transform().copy();
   xform->postMult(matrix);

@@ -79,8 +79,13 @@ TEST(Primitives, ShapesPastTheGridsReachAreRefused) {
   settings.grid = grid(1e-4);
   const std::string mesh = refused([&] { volume::mesh_to_level_set(tetra, settings); });
   EXPECT_NE(mesh.find("the mesh's level set reaches"), std::string::npos) << mesh;
-  // Within reach, the same sphere is made.
+  // Moved out of reach: refused at once, where resampling ran on for minutes, deaf to Ctrl-C.
+  const volume::LevelSet near = volume::make_sphere(Vec3d(0), 0.01, grid(1e-4));
+  const std::string moved = refused([&] { volume::transform_level_set(near, compose_transform(Vec3d(1e6, 0, 0), Vec3d(0), Vec3d(1))); });
+  EXPECT_NE(moved.find("the transformed level set reaches"), std::string::npos) << moved;
+  // Within reach, the same sphere is made, and moved.
   EXPECT_GT(volume::make_sphere(Vec3d(1e4, 0, 0), 0.01, grid(1e-4)).active_voxels(), 0u);
+  EXPECT_GT(volume::transform_level_set(near, compose_transform(Vec3d(1e4, 0, 0), Vec3d(0), Vec3d(1))).active_voxels(), 0u);
 }
 
 TEST(Operations, CsgReshapeAndTransformKeepAnalyticVolumes) {
