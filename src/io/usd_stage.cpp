@@ -83,6 +83,12 @@ std::string array_text(std::size_t count, F each) {
   return out;
 }
 
+// The same, made when the attribute is written: `each` keeps references to the data (or owns it).
+template <class F>
+std::function<std::string()> array_value(std::size_t count, F each) {
+  return [count, each = std::move(each)] { return array_text(count, each); };
+}
+
 std::string extent_text(const Vec3d& lo, const Vec3d& hi) {
   Usda u;
   u.raw("["), u.tuple(lo.x, lo.y, lo.z), u.raw(", "), u.tuple(hi.x, hi.y, hi.z), u.raw("]");
@@ -94,28 +100,25 @@ Attrs mesh_attrs(const Mesh& m) {
   Vec3d lo(0.0), hi(0.0);
   bounds_of(m.positions, lo, hi);
   a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
-  a.push_back({"int[]", "faceVertexCounts", "",
-               [&m] { return array_text(m.triangles.size(), [](Usda& u, std::size_t) { u.raw("3"); }); }});
-  a.push_back({"int[]", "faceVertexIndices", "", [&m] {
-                 return array_text(m.triangles.size() * 3, [&](Usda& u, std::size_t i) { u.integer(m.triangles[i / 3][i % 3]); });
-               }});
+  a.push_back({"int[]", "faceVertexCounts", "", array_value(m.triangles.size(), [](Usda& u, std::size_t) { u.raw("3"); })});
+  a.push_back({"int[]", "faceVertexIndices", "",
+               array_value(m.triangles.size() * 3, [&m](Usda& u, std::size_t i) { u.integer(m.triangles[i / 3][i % 3]); })});
   if (!m.normals.empty()) {
-    a.push_back({"normal3f[]", "normals", "vertex", [&m] {
-                   return array_text(m.normals.size(), [&](Usda& u, std::size_t i) { u.tuple(m.normals[i].x, m.normals[i].y, m.normals[i].z); });
-                 }});
+    a.push_back({"normal3f[]", "normals", "vertex", array_value(m.normals.size(), [&m](Usda& u, std::size_t i) {
+                   u.tuple(m.normals[i].x, m.normals[i].y, m.normals[i].z);
+                 })});
   }
-  a.push_back({"point3f[]", "points", "", [&m] {
-                 return array_text(m.positions.size(),
-                                   [&](Usda& u, std::size_t i) { u.tuple(m.positions[i].x, m.positions[i].y, m.positions[i].z); });
-               }});
+  a.push_back({"point3f[]", "points", "", array_value(m.positions.size(), [&m](Usda& u, std::size_t i) {
+                 u.tuple(m.positions[i].x, m.positions[i].y, m.positions[i].z);
+               })});
   if (!m.uvs.empty()) {
     a.push_back({"texCoord2f[]", "primvars:st", "vertex",
-                 [&m] { return array_text(m.uvs.size(), [&](Usda& u, std::size_t i) { u.tuple(m.uvs[i].x, m.uvs[i].y); }); }});
+                 array_value(m.uvs.size(), [&m](Usda& u, std::size_t i) { u.tuple(m.uvs[i].x, m.uvs[i].y); })});
   }
   if (!m.colors.empty()) {
-    a.push_back({"color3f[]", "primvars:displayColor", "vertex", [&m] {
-                   return array_text(m.colors.size(), [&](Usda& u, std::size_t i) { u.tuple(m.colors[i].x, m.colors[i].y, m.colors[i].z); });
-                 }});
+    a.push_back({"color3f[]", "primvars:displayColor", "vertex", array_value(m.colors.size(), [&m](Usda& u, std::size_t i) {
+                   u.tuple(m.colors[i].x, m.colors[i].y, m.colors[i].z);
+                 })});
   }
   return a;
 }
@@ -125,11 +128,9 @@ Attrs bark_attrs(const UsdStage& stage) {
   for (const UsdPrimvar& v : stage.bark_primvars) {
     const std::string name = "primvars:" + usd_prim_name(v.name);
     if (v.floats.empty()) {
-      a.push_back({"int[]", name, "vertex",
-                   [&v] { return array_text(v.ints.size(), [&](Usda& u, std::size_t i) { u.integer(v.ints[i]); }); }});
+      a.push_back({"int[]", name, "vertex", array_value(v.ints.size(), [&v](Usda& u, std::size_t i) { u.integer(v.ints[i]); })});
     } else {
-      a.push_back({"float[]", name, "vertex",
-                   [&v] { return array_text(v.floats.size(), [&](Usda& u, std::size_t i) { u.number(v.floats[i]); }); }});
+      a.push_back({"float[]", name, "vertex", array_value(v.floats.size(), [&v](Usda& u, std::size_t i) { u.number(v.floats[i]); })});
     }
   }
   return a;
@@ -140,32 +141,28 @@ Attrs instancer_attrs(const Instances& s) {
   Vec3d lo(0.0), hi(0.0);
   instances_bounds(s, lo, hi);
   a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
-  a.push_back({"int[]", "protoIndices", "",
-               [&s] { return array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.prototype[i]); }); }});
-  a.push_back({"point3f[]", "positions", "", [&s] {
-                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.positions[i].x, s.positions[i].y, s.positions[i].z); });
-               }});
+  a.push_back({"int[]", "protoIndices", "", array_value(s.size(), [&s](Usda& u, std::size_t i) { u.integer(s.prototype[i]); })});
+  a.push_back({"point3f[]", "positions", "", array_value(s.size(), [&s](Usda& u, std::size_t i) {
+                 u.tuple(s.positions[i].x, s.positions[i].y, s.positions[i].z);
+               })});
   // USD writes a quaternion real part first: (w, x, y, z).
-  a.push_back({"quath[]", "orientations", "", [&s] {
-                 return array_text(s.size(), [&](Usda& u, std::size_t i) {
-                   const auto& q = s.orientations[i];
-                   u.tuple(q[3], q[0], q[1], q[2]);
-                 });
-               }});
-  a.push_back({"float3[]", "scales", "", [&s] {
-                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.scales[i], s.scales[i], s.scales[i]); });
-               }});
+  a.push_back({"quath[]", "orientations", "", array_value(s.size(), [&s](Usda& u, std::size_t i) {
+                 const auto& q = s.orientations[i];
+                 u.tuple(q[3], q[0], q[1], q[2]);
+               })});
+  a.push_back({"float3[]", "scales", "",
+               array_value(s.size(), [&s](Usda& u, std::size_t i) { u.tuple(s.scales[i], s.scales[i], s.scales[i]); })});
   // Per-instance primvars of a PointInstancer take vertex interpolation: one value per instance.
-  a.push_back({"color3f[]", "primvars:displayColor", "vertex", [&s] {
-                 return array_text(s.size(), [&](Usda& u, std::size_t i) { u.tuple(s.colors[i].x, s.colors[i].y, s.colors[i].z); });
-               }});
-  a.push_back({"int[]", "primvars:tree_id", "vertex",
-               [&s] { return array_text(s.size(), [&](Usda& u, std::size_t i) { u.integer(s.tree[i]); }); }});
+  a.push_back({"color3f[]", "primvars:displayColor", "vertex", array_value(s.size(), [&s](Usda& u, std::size_t i) {
+                 u.tuple(s.colors[i].x, s.colors[i].y, s.colors[i].z);
+               })});
+  a.push_back({"int[]", "primvars:tree_id", "vertex", array_value(s.size(), [&s](Usda& u, std::size_t i) { u.integer(s.tree[i]); })});
   return a;
 }
 
 Attrs curves_attrs(const skeleton::Skeleton& s) {
-  // One linear curve per unbranched run, from a root or branching node along single children.
+  // One linear curve per unbranched run, from a root or branching node along single children;
+  // the lists are shared by the attributes that are made later.
   auto points = std::make_shared<std::vector<std::size_t>>();
   auto counts = std::make_shared<std::vector<std::size_t>>();
   for (const auto& run : s.runs()) {
@@ -180,19 +177,15 @@ Attrs curves_attrs(const skeleton::Skeleton& s) {
   }
   Attrs a;
   a.push_back({"float3[]", "extent", "", text_value(extent_text(lo, hi))});
-  a.push_back({"int[]", "curveVertexCounts", "", [counts] {
-                 return array_text(counts->size(), [&](Usda& u, std::size_t i) { u.integer(static_cast<long long>((*counts)[i])); });
-               }});
-  a.push_back({"point3f[]", "points", "", [&s, points] {
-                 return array_text(points->size(), [&](Usda& u, std::size_t i) {
-                   const Vec3d& p = s.positions[(*points)[i]];
-                   u.tuple(p.x, p.y, p.z);
-                 });
-               }});
-  a.push_back({"float[]", "widths", "vertex", [&s, points] {
-                 return array_text(points->size(),
-                                   [&](Usda& u, std::size_t i) { u.number(s.radius.empty() ? 0.0 : 2.0 * s.radius[(*points)[i]]); });
-               }});
+  a.push_back({"int[]", "curveVertexCounts", "",
+               array_value(counts->size(), [counts](Usda& u, std::size_t i) { u.integer(static_cast<long long>((*counts)[i])); })});
+  a.push_back({"point3f[]", "points", "", array_value(points->size(), [&s, points](Usda& u, std::size_t i) {
+                 const Vec3d& p = s.positions[(*points)[i]];
+                 u.tuple(p.x, p.y, p.z);
+               })});
+  a.push_back({"float[]", "widths", "vertex", array_value(points->size(), [&s, points](Usda& u, std::size_t i) {
+                 u.number(s.radius.empty() ? 0.0 : 2.0 * s.radius[(*points)[i]]);
+               })});
   return a;
 }
 
