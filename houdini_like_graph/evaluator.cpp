@@ -1,7 +1,6 @@
 #include "houdini_like_graph/evaluator.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
@@ -498,15 +497,14 @@ DataPtr Evaluator::cook(Instance& root) {
 }
 
 void Evaluator::run_deferred() {
-  // Renders and other deferred work, --jobs at a time; the first failure stops the rest.
-  auto& jobs = shared_.jobs;
+  // The rest of the renders (Deferred: --jobs at a time; the first failure stops the rest).
   const bool sheets = options_.stage == Stage::kAll || options_.stage == Stage::kSheets;
   if (!shared_.renders) {
     // The cook stage leaves the frames to the render stage; the sheets stage comes after it.
     if (shared_.frames_left > 0 && !sheets) {
       log_info("stage cook: " + std::to_string(shared_.frames_left) + " frame(s) left for the render stage");
     }
-    jobs.clear();
+    shared_.jobs.clear();
   }
   if (!sheets) shared_.groups.clear();
   if (deferred_) {
@@ -514,40 +512,6 @@ void Evaluator::run_deferred() {
     shared_.submit = nullptr;
     std::unique_ptr<Deferred> deferred = std::move(deferred_);
     deferred->finish();
-  }
-  if (!jobs.empty()) {
-    const int workers = std::max(1, std::min<int>(options_.jobs > 0 ? options_.jobs : 1, static_cast<int>(jobs.size())));
-    std::atomic<std::size_t> next{0}, done{0};
-    std::mutex mutex;
-    std::exception_ptr failure;
-    auto work = [&] {
-      for (;;) {
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (failure) return;
-        }
-        const std::size_t k = next++;
-        if (k >= jobs.size()) return;
-        try {
-          const auto begin = std::chrono::steady_clock::now();
-          jobs[k].second();
-          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-          char line[96];
-          std::snprintf(line, sizeof(line), " in %.2f s (%zu of %zu)", seconds, ++done, jobs.size());
-          log_info(jobs[k].first + line);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (!failure) failure = std::current_exception();
-          return;
-        }
-      }
-    };
-    std::vector<std::thread> threads;
-    for (int w = 1; w < workers; ++w) threads.emplace_back(work);
-    work();
-    for (auto& t : threads) t.join();
-    jobs.clear();
-    if (failure) std::rethrow_exception(failure);
   }
   shared_.held.clear();  // the renders' shared files go once every render is done
   for (auto& [key, group] : shared_.groups) {
