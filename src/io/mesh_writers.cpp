@@ -1,7 +1,7 @@
 // Mesh writers, by hand: the formats are simple and fixed, and CGAL's writers carry no normals.
 #include <algorithm>
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>

@@ -306,48 +306,50 @@ io::Mesh mesh_level_set(const volume::LevelSet& level_set, const TiledMeshing& s
                         const MeshedSurface* reuse, std::shared_ptr<const MeshedSurface>* meshed) {
   TiledMeshReport local;
   TiledMeshReport& r = report ? *report : local;
-  r = {};
+  io::Mesh mesh;
   if (reuse) {
     r = reuse->report;
-    io::Mesh mesh = reuse->mesh;
-    if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
-    volume::set_normals_from_gradient(level_set, mesh);
-    return mesh;
-  }
-  const std::vector<volume::SurfaceTile> tiles =
-      volume::surface_tiles(level_set, settings.tile_voxels, settings.meshing.isovalue);
-  std::uint64_t crossings = 0;
-  for (const auto& t : tiles) crossings += t.crossing_edges;
-  // Small enough to hold whole: stitched without normals, cleaned, decimated at once if there is a
-  // budget, and given its normals once at the end (each vertex's from its own position, so the
-  // same as the tiles would give it).
-  const bool whole = 2 * crossings <= settings.whole_decimation_faces;
-  TiledMeshing per_tile = settings;
-  if (whole) per_tile.max_faces = 0;
-  io::Mesh mesh = mesh_tiles(level_set, tiles, per_tile, true, !whole, r);
-  if (mesh.triangles.empty() && r.removed_pieces > 0) {
-    // Every piece was small: clean_up keeps the largest, which only the whole mesh shows.
+    mesh = reuse->mesh;
+  } else {
     r = {};
-    mesh = mesh_tiles(level_set, tiles, per_tile, false, !whole, r);
-  }
-  if (mesh.triangles.empty()) {
-    throw RuntimeError("the level set has no surface at isovalue " + std::to_string(settings.meshing.isovalue));
-  }
-  if (settings.cleanup) {
-    CleanupReport cleanup;
-    const double voxel = level_set.voxel_size();
-    drop_small_pieces(mesh, settings.min_piece_faces, cleanup, settings.min_piece_volume * voxel * voxel * voxel);
-    r.removed_pieces += cleanup.removed_components;
-  }
-  if (whole) {
+    const std::vector<volume::SurfaceTile> tiles =
+        volume::surface_tiles(level_set, settings.tile_voxels, settings.meshing.isovalue);
+    std::uint64_t crossings = 0;
+    for (const auto& t : tiles) crossings += t.crossing_edges;
+    // Small enough to hold whole: stitched without normals, cleaned, decimated at once if there is
+    // a budget, and given its normals once at the end (each vertex's from its own position, so the
+    // same as the tiles would give it).
+    const bool whole = 2 * crossings <= settings.whole_decimation_faces;
+    TiledMeshing per_tile = settings;
+    if (whole) per_tile.max_faces = 0;
+    mesh = mesh_tiles(level_set, tiles, per_tile, true, !whole, r);
+    if (mesh.triangles.empty() && r.removed_pieces > 0) {
+      // Every piece was small: clean_up keeps the largest, which only the whole mesh shows.
+      r = {};
+      mesh = mesh_tiles(level_set, tiles, per_tile, false, !whole, r);
+    }
+    if (mesh.triangles.empty()) {
+      throw RuntimeError("the level set has no surface at isovalue " + std::to_string(settings.meshing.isovalue));
+    }
+    if (settings.cleanup) {
+      CleanupReport cleanup;
+      const double voxel = level_set.voxel_size();
+      drop_small_pieces(mesh, settings.min_piece_faces, cleanup, settings.min_piece_volume * voxel * voxel * voxel);
+      r.removed_pieces += cleanup.removed_components;
+    }
+    if (!whole) {
+      if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
+        log_warning("convert_vdb: " + std::to_string(mesh.triangles.size()) + " faces remain over the budget of " +
+                    std::to_string(settings.max_faces) +
+                    ": the seams between tiles and thin twigs cannot go further without tearing");
+      }
+      return mesh;
+    }
     if (meshed) *meshed = std::make_shared<const MeshedSurface>(MeshedSurface{mesh, r});
-    // The decimation shows its progress, and warns if it falls short.
-    if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
-    volume::set_normals_from_gradient(level_set, mesh);
-  } else if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) {
-    log_warning("convert_vdb: " + std::to_string(mesh.triangles.size()) + " faces remain over the budget of " +
-                std::to_string(settings.max_faces) + ": the seams between tiles and thin twigs cannot go further without tearing");
   }
+  // The whole surface: the decimation shows its progress, and warns if it falls short.
+  if (settings.max_faces > 0 && mesh.triangles.size() > settings.max_faces) mesh = decimate(mesh, settings.max_faces);
+  volume::set_normals_from_gradient(level_set, mesh);
   return mesh;
 }
 
