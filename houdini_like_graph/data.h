@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -40,24 +41,24 @@ class Data {
     return false;
   }
 
-  // Work derived from this result that another node of the run may reuse, under a key naming the
-  // work and every setting it depends on; it lives as long as the result does. (Two convert_vdb
-  // nodes mesh one level set, one of them decimating: the second starts from the first's surface.)
-  std::shared_ptr<const void> derived(const std::string& key) const {
+  // Work derived from this result that another node of the run may reuse. Each kind of work has
+  // one slot, holding the newest value under a key that names every setting it depends on; it
+  // lives as long as the result does, or until the next value of its kind replaces it. (Two
+  // convert_vdb nodes mesh one level set, one of them decimating: the second starts from the
+  // first's surface, and a third with other settings holds no more than one surface beside them.)
+  std::shared_ptr<const void> derived(const std::string& kind, const std::string& key) const {
     std::lock_guard<std::mutex> lock(derived_mutex_);
-    for (const auto& [k, value] : derived_) {
-      if (k == key) return value;
-    }
-    return nullptr;
+    const auto slot = derived_.find(kind);
+    return slot != derived_.end() && slot->second.first == key ? slot->second.second : nullptr;
   }
-  void keep_derived(const std::string& key, std::shared_ptr<const void> value) const {
+  void keep_derived(const std::string& kind, const std::string& key, std::shared_ptr<const void> value) const {
     std::lock_guard<std::mutex> lock(derived_mutex_);
-    derived_.emplace_back(key, std::move(value));
+    derived_[kind] = {key, std::move(value)};
   }
 
  private:
   mutable std::mutex derived_mutex_;
-  mutable std::vector<std::pair<std::string, std::shared_ptr<const void>>> derived_;
+  mutable std::map<std::string, std::pair<std::string, std::shared_ptr<const void>>> derived_;
 };
 
 using DataPtr = std::shared_ptr<const Data>;

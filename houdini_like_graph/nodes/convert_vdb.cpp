@@ -63,14 +63,15 @@ NodeSpec declare_convert_vdb() {
         const volume::LevelSet& level_set = c.input_as<LevelSetData>(0).level_set();
         // Another convert_vdb of this run that meshed the same level set with the same settings but
         // for the face budget left its surface on the level set: start from it.
-        const std::string key = "convert_vdb surface/" + format_number(s.meshing.isovalue) + "/" + format_number(s.meshing.adaptivity) +
+        const std::string kind = "convert_vdb surface";
+        const std::string key = format_number(s.meshing.isovalue) + "/" + format_number(s.meshing.adaptivity) +
                                 "/" + std::to_string(s.meshing.relax) + "/" + std::to_string(s.tile_voxels) + "/" +
                                 std::to_string(s.cleanup) + "/" + std::to_string(s.min_piece_faces) + "/" +
                                 format_number(s.min_piece_volume) + "/" + std::to_string(s.whole_decimation_faces);
-        const auto reuse = std::static_pointer_cast<const meshing::MeshedSurface>(c.input(0)->derived(key));
+        const auto reuse = std::static_pointer_cast<const meshing::MeshedSurface>(c.input(0)->derived(kind, key));
         std::shared_ptr<const meshing::MeshedSurface> meshed;
         io::Mesh mesh = meshing::mesh_level_set(level_set, s, nullptr, reuse.get(), reuse ? nullptr : &meshed);
-        if (meshed) c.input(0)->keep_derived(key, meshed);
+        if (meshed) c.input(0)->keep_derived(kind, key, meshed);
         if (c.input_count() > 1) tubes::bark_uvs(c.input_as<SkeletonData>(1).skeleton(), mesh, c.number("uv_tile"));
         return std::make_shared<MeshData>(std::move(mesh));
       });

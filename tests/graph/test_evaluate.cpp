@@ -1,5 +1,6 @@
 // Evaluation: order, cooking once, content hashes, the on-disk cache, variables, expressions.
 #include <map>
+#include <memory>
 
 #include "graph/graph_test_util.h"
 #include "houdini_like_graph/data.h"
@@ -215,4 +216,23 @@ TEST_F(GraphTest, SameGraphSameBytes) {
   run("one/x.ply");
   run("two/x.ply");
   EXPECT_EQ(test::read_text(dir_ / "one" / "x.ply"), test::read_text(dir_ / "two" / "x.ply"));
+}
+
+// Work kept on a result: one slot per kind, so a value is served only under its own key and is
+// let go when the next one of its kind replaces it.
+TEST(DerivedWork, OneSlotPerKindServesOnlyItsKeyAndLetsTheOldValueGo) {
+  const graph::MeshData data{io::Mesh{}};
+  auto first = std::make_shared<const int>(1);
+  const std::weak_ptr<const int> first_alive = first;
+  data.keep_derived("surface", "a", std::move(first));
+  data.keep_derived("other", "a", std::make_shared<const int>(3));
+  EXPECT_EQ(*std::static_pointer_cast<const int>(data.derived("surface", "a")), 1);
+  EXPECT_EQ(data.derived("surface", "b"), nullptr);
+  EXPECT_EQ(data.derived("nothing", "a"), nullptr);
+
+  data.keep_derived("surface", "b", std::make_shared<const int>(2));
+  EXPECT_TRUE(first_alive.expired());
+  EXPECT_EQ(data.derived("surface", "a"), nullptr);
+  EXPECT_EQ(*std::static_pointer_cast<const int>(data.derived("surface", "b")), 2);
+  EXPECT_EQ(*std::static_pointer_cast<const int>(data.derived("other", "a")), 3);
 }
