@@ -84,6 +84,15 @@ std::vector<int> parse_frames(const std::optional<int>& frame, const std::string
 }
 
 // The report, a farm template or a contact sheet is never written over an input.
+// Renders at once when --jobs is not given: one per --threads, or, by default, one per core and
+// one more. A POV-Ray process spends about 0.6 s of each frame with no thread running, at its start
+// and its end (its front end polls its back end), so two renders on two cores left a core idle for
+// about 6% of the demo's frames; a third keeps both busy. Measured on the demo, two cores: 1.78 →
+// 1.88 cores used. The bytes do not depend on it.
+int default_render_jobs(int threads) {
+  return threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()) + 1;
+}
+
 void refuse_input(const fs::path& path, const std::string& option) {
   if (is_protected_input(path)) {
     throw GraphError("command line (" + option + " " + path.string() + "): " + path.string() +
@@ -119,7 +128,9 @@ int main(int argc, char** argv) {
   run->add_option("--node", node_names, "cook this node instead of the rop_* nodes (repeatable)");
   run->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(1, 1024));
   int jobs = 0;
-  run->add_option("--jobs", jobs, "renders run at once, one POV-Ray process each (default: all cores)")->check(CLI::Range(1, 1024));
+  run->add_option("--jobs", jobs,
+                  "renders run at once, one POV-Ray process each (default: --threads, or all cores and one more: "
+                  "a POV-Ray process idles about 0.6 s of its frame at its start and end, which the extra one fills)")->check(CLI::Range(1, 1024));
   std::string stage = "all";
   run->add_option("--stage", stage,
                   "all: cook, render and assemble sheets; cook: cook only (fill the cache); render: cook and render, no "
@@ -267,7 +278,7 @@ int main(int argc, char** argv) {
       }
       refuse_input(random_settings.out, "--out");
       if (random_resolution.size() == 2) random_settings.width = random_resolution[0], random_settings.height = random_resolution[1];
-      random_settings.jobs = threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency());
+      random_settings.jobs = default_render_jobs(threads);
       if (!random_cache.empty()) random_settings.cache = fs::absolute(random_cache).lexically_normal();
       if (!random_farm.empty()) {
         cli::RandomFarmSettings farm_settings;
@@ -383,7 +394,7 @@ int main(int argc, char** argv) {
     options.force = force;
     options.stage = stage == "cook" ? graph::Stage::kCook : stage == "render" ? graph::Stage::kRender
                   : stage == "sheets" ? graph::Stage::kSheets : graph::Stage::kAll;
-    options.jobs = jobs > 0 ? jobs : (threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()));
+    options.jobs = jobs > 0 ? jobs : default_render_jobs(threads);
     if (!cache_folder.empty()) options.cache_folder = fs::path(cache_folder);
     evaluator = std::make_unique<graph::Evaluator>(graph_for_run, options);
     evaluator->plan();
