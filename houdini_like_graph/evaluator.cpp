@@ -542,7 +542,13 @@ json Evaluator::run() {
   }
   try {
     for (std::size_t f = 0; f < frames_.size() && !(deferred_ && deferred_->failed()); ++f) {
-      for (const GraphNode* node : outputs_) cook(*instances_.at({node->name, frames_[f]}));
+      // The frame's renderers first: a render starts as its node cooks and takes a core for seconds,
+      // so the other outputs (the mesh files, the USD stage) cook beside it, not before it.
+      for (const bool renderers : {true, false}) {
+        for (const GraphNode* node : outputs_) {
+          if (node->spec->renders_frames == renderers) cook(*instances_.at({node->name, frames_[f]}));
+        }
+      }
       // Results no later frame needs are released; outputs named with --node stay for result_of().
       for (auto it = results_.begin(); it != results_.end();) {
         const auto use = last_use_.find(it->first);  // results cooked only for their bounds have none
