@@ -50,9 +50,10 @@ const skeleton::Skeleton& tree() {
   return s;
 }
 
-volume::LevelSet scatree_route(double fillet) {
+volume::LevelSet scatree_route(double fillet, int half_width = 3) {
   tubes::TubeSettings settings;
   settings.grid.voxel_size = kVoxel;
+  settings.grid.half_width = half_width;
   settings.fillet = fillet;
   return tubes::skeleton_to_level_set(tree(), settings);
 }
@@ -100,6 +101,13 @@ void BM_ScatreeTubes(benchmark::State& state) {
 void BM_ScatreeTubesFillet(benchmark::State& state) {
   tree();
   for (auto _ : state) benchmark::DoNotOptimize(scatree_route(0.002));
+}
+
+// Half width 2 (vdb_from_skeleton's half_width), for a level set that is only meshed: the
+// isosurface and its normals need one voxel either side of it.
+void BM_ScatreeTubesHalfWidth2(benchmark::State& state) {
+  tree();
+  for (auto _ : state) benchmark::DoNotOptimize(scatree_route(state.range(0) * 0.001, 2));
 }
 
 void BM_OpenVdbParticlesToLevelSet(benchmark::State& state) {
@@ -166,6 +174,7 @@ void budget(const skeleton::Skeleton& s, double voxel, double fillet) {
 
 BENCHMARK(BM_ScatreeTubes)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ScatreeTubesFillet)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ScatreeTubesHalfWidth2)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OpenVdbParticlesToLevelSet)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
