@@ -83,16 +83,16 @@ std::vector<int> parse_frames(const std::optional<int>& frame, const std::string
   return frames;
 }
 
-// The report, a farm template or a contact sheet is never written over an input.
 // Renders at once when --jobs is not given: one per --threads, or, by default, one per core and
 // one more. A POV-Ray process spends about 0.6 s of each frame with no thread running, at its start
 // and its end (its front end polls its back end), so two renders on two cores left a core idle for
-// about 6% of the demo's frames; a third keeps both busy. Measured on the demo, two cores: 1.78 →
-// 1.88 cores used. The bytes do not depend on it.
+// about 6% of the demo's frames; a third keeps both busy (tools/bench demo, two cores: 1.82-1.83
+// cores used before, 1.91-1.93 after). The bytes do not depend on it.
 int default_render_jobs(int threads) {
   return threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency()) + 1;
 }
 
+// The report, a farm template or a contact sheet is never written over an input.
 void refuse_input(const fs::path& path, const std::string& option) {
   if (is_protected_input(path)) {
     throw GraphError("command line (" + option + " " + path.string() + "): " + path.string() +
@@ -278,7 +278,7 @@ int main(int argc, char** argv) {
       }
       refuse_input(random_settings.out, "--out");
       if (random_resolution.size() == 2) random_settings.width = random_resolution[0], random_settings.height = random_resolution[1];
-      random_settings.jobs = default_render_jobs(threads);
+      random_settings.jobs = threads > 0 ? threads : static_cast<int>(tbb::info::default_concurrency());
       if (!random_cache.empty()) random_settings.cache = fs::absolute(random_cache).lexically_normal();
       if (!random_farm.empty()) {
         cli::RandomFarmSettings farm_settings;
