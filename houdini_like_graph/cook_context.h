@@ -39,9 +39,8 @@ struct RunShared {
   // Resources the deferred work shares (a render include), by key; released, and their files
   // removed, once the deferred work is done or the run ends.
   std::map<std::string, std::shared_ptr<void>> held;
-  std::vector<std::pair<std::string, std::function<void()>>> jobs;  // (label, job)
-  // Set by a run that renders: deferred work goes here instead, and starts while later frames
-  // still cook.
+  // Set by a run that renders (`renders`): takes deferred work (label, job), which starts while
+  // later frames still cook.
   std::function<void(std::string, std::function<void()>)> submit;
   struct Group {
     std::vector<std::filesystem::path> files;
@@ -116,11 +115,8 @@ class CookContext {
   // A frame out of date that this run leaves to the render stage.
   void leave_for_render() { ++shared_->frames_left; }
   // Work to run after this cook (a render), --jobs at a time beside other deferred work and the
-  // cooks of later frames; the run ends once all of it is done.
-  void defer(std::string label, std::function<void()> job) {
-    if (shared_->submit) shared_->submit(std::move(label), std::move(job));
-    else shared_->jobs.emplace_back(std::move(label), std::move(job));
-  }
+  // cooks of later frames; the run ends once all of it is done. Only when renders() is true.
+  void defer(std::string label, std::function<void()> job) { shared_->submit(std::move(label), std::move(job)); }
   // Adds `file` to group `key`; after the deferred work, `finish` runs once with all of them and
   // returns the files it wrote.
   void collect(const std::string& key, std::filesystem::path file,

@@ -499,12 +499,9 @@ DataPtr Evaluator::cook(Instance& root) {
 void Evaluator::run_deferred() {
   // The rest of the renders (Deferred: --jobs at a time; the first failure stops the rest).
   const bool sheets = options_.stage == Stage::kAll || options_.stage == Stage::kSheets;
-  if (!shared_.renders) {
-    // The cook stage leaves the frames to the render stage; the sheets stage comes after it.
-    if (shared_.frames_left > 0 && !sheets) {
-      log_info("stage cook: " + std::to_string(shared_.frames_left) + " frame(s) left for the render stage");
-    }
-    shared_.jobs.clear();
+  // The cook stage leaves the frames to the render stage; the sheets stage comes after it.
+  if (!shared_.renders && shared_.frames_left > 0 && !sheets) {
+    log_info("stage cook: " + std::to_string(shared_.frames_left) + " frame(s) left for the render stage");
   }
   if (!sheets) shared_.groups.clear();
   if (deferred_) {
